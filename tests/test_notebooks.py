@@ -364,6 +364,9 @@ def check_seed003(data: dict) -> None:
     assert f["eq13_14_are_our_closed_form_in_paper_limit"]
     # seed 003 Eq. (10), second line: the secondary loads of our reduced view with its own roll angles
     assert f["eq10_secondary_line_holds"]
+    # seed 003 section 2.2, "the car body will roll toward outer rail": the whole locomotive too, on its flanged
+    # S1002/UIC60 profiles
+    assert f["carbody_rolls_outward_on_curve_whole_locomotive"]
     assert set(f) == {
         "bogie_sad_constant_on_transitions", "bogie_sad_is_lc_times_gradient", "front_bogie_sad_positive_on_entry",
         "bogie_sads_zero_on_circular_curve", "front_secondary_outer_up_inner_down_on_entry",
@@ -372,18 +375,15 @@ def check_seed003(data: dict) -> None:
         "table2_reduced_vs_tangent", "eq15_16_order_entry_and_exit", "axles_1_and_6_primary_most_affected",
         "axle1_outer_wheel_load_up_entry_down_exit", "axle6_outer_wheel_load_down_entry_up_exit",
         "axle1_primary_asymmetric_entry_exit", "eq13_14_are_our_closed_form_in_paper_limit",
-        "eq10_secondary_line_holds"}, "a finding was added or dropped: assert it here"
+        "eq10_secondary_line_holds", "carbody_rolls_outward_on_curve_whole_locomotive"}, \
+        "a finding was added or dropped: assert it here"
 
     d = data["disagreements"]
-    # seed 003 section 2.2, "the car body will roll toward outer rail": NOT in the whole locomotive, whose coned
-    # wheelsets, far out on this curve, tilt inner side down and carry the frames with them
-    assert not d["carbody_rolls_outward_on_curve_whole_locomotive"]
     # seed 003 Eq. (10) as printed (primary arm d_s) with Eq. (12) does NOT give Eq. (13) (misprint for d_w)
     assert not d["eq13_follows_from_eq10_as_printed"]
     # seed 003 Eq. (10) as printed, static primary load M_c g/12 + M_t g/4: NOT ours (M_t g/6, six boxes a bogie)
     assert not d["eq10_static_primary_load_as_printed"]
-    assert set(d) == {"carbody_rolls_outward_on_curve_whole_locomotive", "eq13_follows_from_eq10_as_printed",
-                      "eq10_static_primary_load_as_printed"}
+    assert set(d) == {"eq13_follows_from_eq10_as_printed", "eq10_static_primary_load_as_printed"}
 
     c = data["checks"]
     assert c["eq13_14_follow_from_eq12_with_d_w"]  # seed 003 Eqs. (12)-(14), primary arm d_w
@@ -393,6 +393,9 @@ def check_seed003(data: dict) -> None:
     assert c["no_roll_at_balance_cant_reduced_view"]  # no lateral load, no roll
     assert c["mirrored_curve_mirrors_loads"]  # left-right symmetry of the model
     assert c["closed_form_matches_newton_along_route"]  # linear closed form vs nonlinear equilibrium
+    # the contrast: on 0.15 cones without flanges the wheelsets run far out on this curve (a cone has no flange) and
+    # the cone tilts them, and the locomotive with them, inwards
+    assert c["cones_roll_the_whole_locomotive_inwards"]
 
     # the stored table is the paper's, and the stored steady-curve numbers are a direct solve's
     assert data["table2"]["paper"] == {n: {str(j): list(v) for j, v in rows.items()} for n, rows in s3.PAPER_TABLE2.items()}

@@ -4,7 +4,8 @@ The paper (``shared/seeds/003_fc38aa2c34823992.txt``): R = 300 m, 120 mm cant, 7
 transitions, 70 km/h; superelevation angle differences (SADs, Eq. 5) between car body, bogie
 frames and wheelsets load the suspension asymmetrically on the entry and exit transitions
 (Table 2, Figs. 4-6); quasi-static roll angles in closed form (Eqs. 13-14).  Models: the whole
-locomotive ``loco6/curving`` and the paper's simplified view ``loco6/curving_roll``.  Angles in
+locomotive ``loco6/curving_profiles`` (S1002/UIC60), the same on cones ``loco6/curving`` for
+contrast, and the paper's simplified view ``loco6/curving_roll``.  Angles in
 the paper's convention (outer side up +) unless a test says otherwise.  Every module fixture
 reuses the cached artifacts (a first run derives them: about 90 s).
 """
@@ -25,6 +26,11 @@ STEP = 5.0  # m between reference positions: every window holds 9-10 of them
 @pytest.fixture(scope="module")
 def whole():
     return load_model(s3.VEHICLE, s3.VARIANT)
+
+
+@pytest.fixture(scope="module")
+def coned():
+    return load_model(s3.VEHICLE, s3.CONE_VARIANT)
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +115,18 @@ def test_table2_whole_locomotive_is_the_sads_own_effect(loads, no_twist, windows
     # Table 2 against the same curve without twist (Fig. 8: "without considering SAD"): the pattern is the SADs'
     ours = s3.table2(loads, no_twist, windows)
     assert all_cells(s3.compare_table2(ours))
-    # entry and exit mirror each other: +/- the same change for axle j on entry and exit (linear ramps)
+    # entry and exit: the opposite change for axle j (the twist reverses); not equal and opposite, as on cones
+    # (below): the flanged profiles' contact geometry is not linear in the wheelsets' lateral places
+    for j in s3.AXLES:
+        assert np.sign(ours["entry"][j].outer_change) == -np.sign(ours["exit"][j].outer_change) != 0
+
+
+def test_table2_on_cones_entry_and_exit_mirror(coned, route, windows):
+    # a model linear in the track inputs: on the linear ramps the SADs' effect on entry is minus the one on exit
+    s = np.concatenate([np.arange(a, b + 1e-9, STEP) for a, b in windows.values()])
+    cone = s3.route_loads(coned, route, s)
+    ours = s3.table2(cone, s3.no_twist_loads(coned, route, s, s3.study_p(coned)), windows)
+    assert all_cells(s3.compare_table2(ours))
     for j in s3.AXLES:
         assert ours["entry"][j].outer_change == pytest.approx(-ours["exit"][j].outer_change, rel=0.02)
 
@@ -163,15 +180,21 @@ def test_wheel_loads_of_axles_1_and_6(loads, no_twist, windows):
     assert change["entry"][6] < 0 < change["exit"][6]
 
 
-def test_whole_locomotive_rolls_inwards_on_the_curve(whole, loads, reduced_loads):
-    # section 2.2 says the car body rolls toward the outer rail: the reduced view (the paper's model) does, the whole
-    # locomotive does NOT - its coned wheelsets, far out on this sharp curve, roll inner side down by about
-    # lambda y / l0 and the frames follow (a finding against the paper, recorded in the notebook)
+def test_whole_locomotive_rolls_outwards_on_profiles_inwards_on_cones(whole, coned, route, loads, reduced_loads):
+    # section 2.2: "Under the action of unbalanced centrifugal force, the car body will roll toward outer rail":
+    # the reduced view (the paper's model) does, and so does the whole locomotive on its flanged profiles, whose
+    # wheelsets stay within their flange clearance (S1002 on UIC60, 1435 mm gauge, 1360 mm back to back: about
+    # 5 mm each way; 5.9 mm with the elastic contact at the flange root)
     k = loads.at(170.0)
-    assert reduced_loads.roll["carbody"][k] < 0 and loads.roll["carbody"][k] > 0
-    lam, l0 = whole.param("wheelset.conicity"), whole.param("wheelset.contact_half_distance")
-    y1 = loads.lateral["wheelset1"][k]  # paper convention: + outwards
-    assert loads.roll["wheelset1"][k] == pytest.approx(lam * y1 / l0, rel=0.02)
+    assert reduced_loads.roll["carbody"][k] < 0 and loads.roll["carbody"][k] < 0
+    assert 0 < loads.lateral["wheelset1"][k] < 0.010
+    # on 0.15 cones without flanges it does NOT: the wheelsets run far out on this sharp curve, the cone tilts them
+    # inner side down by about lambda y / l0 and the frames follow
+    cone = s3.route_loads(coned, route, [170.0])
+    lam, l0 = coned.param("wheelset.conicity"), coned.param("wheelset.contact_half_distance")
+    y1 = cone.lateral["wheelset1"][0]  # paper convention: + outwards
+    assert y1 > 0.05 and cone.roll["carbody"][0] > 0
+    assert cone.roll["wheelset1"][0] == pytest.approx(lam * y1 / l0, rel=0.02)
 
 
 # -- Eqs. (10)-(14): the closed form and the paper's algebra -------------------------------------
@@ -306,7 +329,8 @@ def test_no_roll_at_the_balance_cant(whole, reduced, closed):
     eq = qs.steady_curving(reduced, 300.0, h, p=s3.study_p(reduced))
     inputs = s3.closed_form_inputs(reduced, rt.steady_curve(300.0, h), [5000.0])
     assert eq.displacements["bogie1.roll"] == pytest.approx(closed.numeric(closed.roll["bogie1"], inputs)[0], rel=0.05)
-    # the whole locomotive: the frames roll with their coned wheelsets (creep forces leave a few tenths of a mrad)
+    # the whole locomotive: the frames roll with their wheelsets, off centre on profiles of unequal rolling radii
+    # (creep forces leave a few tenths of a mrad)
     eq = qs.steady_curving(whole, 300.0, h, p=s3.study_p(whole))
     wheelsets = np.mean([eq.displacements[f"wheelset{j}.roll"] for j in (1, 2, 3)])
     assert abs(eq.displacements["bogie1.roll"] - wheelsets) < 0.5e-3 < abs(wheelsets)

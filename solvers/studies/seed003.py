@@ -9,8 +9,9 @@ R = 300 m, 120 mm cant, 70 m transition curve at 70 km/h (Table 1, Figs. 4-6, Ta
 This module computes, from the derived models (nothing of the paper's model is typed except
 where it is compared):
 
-* :func:`route_loads` - the quasi-static equilibria of ``loco6/curving`` (45 DOF, Hertz contact)
-  along the route: primary and secondary vertical suspension loads, wheel loads, roll angles,
+* :func:`route_loads` - the quasi-static equilibria of ``loco6/curving_profiles`` (45 DOF, Hertz
+  contact on S1002/UIC60 profiles; ``loco6/curving`` on 0.15 cones for the contrast) along the
+  route: primary and secondary vertical suspension loads, wheel loads, roll angles,
   and the cants and SADs at every body (Figs. 4-6);
 * :func:`table2` - the load-bearing pattern of Table 2 on the entry and exit transitions;
 * :func:`roll_closed_form` - the car-body and bogie-frame roll angles in closed form from the
@@ -43,8 +44,12 @@ from ..equilibrium import Equilibrium
 from ..quasistatic import RouteEquilibria, along_route, curve_equilibrium
 
 VEHICLE = "loco6"
-#: the whole locomotive on curved track (45 DOF)
-VARIANT = "curving"
+#: the whole locomotive on curved track (45 DOF), its wheels on S1002/UIC60 profiles: the flanges
+#: keep the wheelsets within their clearance on this 300 m curve
+VARIANT = "curving_profiles"
+#: the same on 0.15 cones without flanges: the wheelsets run 50-100 mm outwards on this curve,
+#: and the cone tilts them and the locomotive inwards (the contrast to the paper's outward roll)
+CONE_VARIANT = "curving"
 #: seed 003 section 2.1's simplified view (7 DOF): see loco6.toml [variants.curving_roll]
 REDUCED_VARIANT = "curving_roll"
 ROUTE = "seed003_R300"
