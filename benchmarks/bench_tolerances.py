@@ -11,6 +11,11 @@ wheel's vertical and lateral force on the rail (outputs ``*.Q`` and ``*.Y``, N) 
 reference at the 0.01 s samples, beside the steps, evaluations and the CPU real-time factor
 of the integration.  The static wheel load (about 121 kN) puts the force errors in scale.
 
+The forces are sampled every 2 ms (500 Hz: the wheelsets' bounce and roll on their Hertz springs,
+130-140 Hz, is resolved, not aliased) and compared twice: as they come, and low-passed at 20 Hz
+(zero phase, :func:`solvers.assessment.lowpass`), the cut-off EN 14363 applies to Y and Q before
+any assessment (REFERENCE.md 5.2): the accuracy that the safety indices see.
+
 Writes ``benchmarks/results/bench_tolerances.md`` (``--output`` for another file).
 """
 from __future__ import annotations
@@ -25,6 +30,7 @@ import numpy as np
 
 from bench_simulate import ROUTE, S0, SPEED, VARIANT, VEHICLE, machine, markdown
 from modelgen import load_model
+from solvers.assessment import lowpass
 from solvers.equilibrium import newton_equilibrium
 from solvers.irregularities import german_irregularity
 from solvers.route import load_route
@@ -33,6 +39,8 @@ from solvers.simulate import Simulator
 RESULTS = Path(__file__).parent / "results" / "bench_tolerances.md"
 #: (rtol, atol in m): the reference first, then the Simulator's defaults, then looser rungs
 LADDER = ((1e-9, 1e-11), (1e-7, 1e-9), (1e-6, 1e-8), (1e-5, 1e-7), (1e-4, 1e-7), (1e-4, 1e-6), (1e-3, 1e-6))
+#: output step (s): 500 Hz
+DT_OUT = 0.002
 
 
 def wheel_forces(res) -> tuple[np.ndarray, np.ndarray]:
@@ -58,34 +66,42 @@ def main():
     x0 = newton_equilibrium(model, p, Simulator(model, route, irregularity=irr).inputs(model.r(), S0, p)).state
     rows, ref = [], None
     for rtol, atol in LADDER:
-        sim = Simulator(model, route, irregularity=irr, rtol=rtol, atol=atol)
+        # one integrator call for the whole run (no restarts at chunk ends)
+        sim = Simulator(model, route, irregularity=irr, rtol=rtol, atol=atol, dt_out=DT_OUT,
+                        chunk=int(round(args.duration / DT_OUT)))
         c0 = time.process_time()
         res = sim.run(args.duration, x0=x0, p=p, s0=S0, progress=False)
         cpu = time.process_time() - c0
         Q, Y = wheel_forces(res)
+        Qf, Yf = (lowpass(F.T, res.time).T for F in (Q, Y))
         if ref is None:
-            ref = (Q, Y, float(np.mean(Q[:, 0])))
+            ref = (Q, Y, float(np.mean(Q[:, 0])), Qf, Yf)
         rows.append({"rtol": rtol, "atol": atol, "status": res.status, "steps": res.stats["steps"],
                      "rhs": res.stats["rhs"], "jac": res.stats["jac"], "rtf_cpu": args.duration / cpu,
-                     "max_dQ_N": float(np.abs(Q - ref[0]).max()), "max_dY_N": float(np.abs(Y - ref[1]).max())})
+                     "max_dQ_N": float(np.abs(Q - ref[0]).max()), "max_dY_N": float(np.abs(Y - ref[1]).max()),
+                     "max_dQ_20Hz_N": float(np.abs(Qf - ref[3]).max()), "max_dY_20Hz_N": float(np.abs(Yf - ref[4]).max())})
         r = rows[-1]
         print(f"rtol {rtol:.0e} atol {atol:.0e}: {r['steps']} steps, RTF {r['rtf_cpu']:.2f} (CPU), "
-              f"max |dQ| {r['max_dQ_N']:.0f} N, max |dY| {r['max_dY_N']:.0f} N", file=sys.stderr, flush=True)
+              f"max |dQ| {r['max_dQ_N']:.0f} N, max |dY| {r['max_dY_N']:.0f} N; 20 Hz: {r['max_dQ_20Hz_N']:.0f} N, "
+              f"{r['max_dY_20Hz_N']:.0f} N", file=sys.stderr, flush=True)
     if args.json:
         print(json.dumps({"machine": info, "duration": args.duration, "track": args.track,
                           "static_wheel_load_N": ref[2], "rows": rows}, indent=1, default=str))
-    lines = [["rtol", "atol (m)", "steps", "RHS", "Jac", "RTF CPU", "max abs dQ (N)", "max abs dY (N)", "dQ / static load"]]
+    lines = [["rtol", "atol (m)", "steps", "RHS", "Jac", "RTF CPU", "max abs dQ (N)", "max abs dY (N)", "dQ / static load",
+              "20 Hz: max abs dQ (N)", "20 Hz: max abs dY (N)", "20 Hz: dQ / static load"]]
     for r in rows:
         lines.append([f"{r['rtol']:.0e}", f"{r['atol']:.0e}", f"{r['steps']}", f"{r['rhs']}", f"{r['jac']}",
                       f"{r['rtf_cpu']:.2f}", f"{r['max_dQ_N']:.0f}", f"{r['max_dY_N']:.0f}",
-                      f"{r['max_dQ_N'] / ref[2]:.2%}"])
+                      f"{r['max_dQ_N'] / ref[2]:.2%}", f"{r['max_dQ_20Hz_N']:.0f}", f"{r['max_dY_20Hz_N']:.0f}",
+                      f"{r['max_dQ_20Hz_N'] / ref[2]:.2%}"])
     text = [f"# bench_tolerances: {VEHICLE}/{VARIANT} on {ROUTE}, {args.track} track, 100 km/h, "
             f"{args.duration:g} s from s0 = {S0:g} m", "",
             f"`python benchmarks/bench_tolerances.py --duration {args.duration:g} --track {args.track}` "
             f"({time.strftime('%Y-%m-%d')})", "",
             "Machine: " + ", ".join(f"{k} {v}" for k, v in info.items()), "",
-            f"CVODES, SX virtual machine, one run per rung; errors against the first rung; static wheel "
-            f"load {ref[2] / 1e3:.1f} kN.", "", markdown(lines), ""]
+            f"CVODES, SX virtual machine, one run per rung, one integrator call per run, forces sampled every "
+            f"{DT_OUT * 1e3:g} ms; errors against the first rung, as they come and low-passed at 20 Hz (EN 14363); "
+            f"static wheel load {ref[2] / 1e3:.1f} kN.", "", markdown(lines), ""]
     args.output.write_text("\n".join(text))
     print(f"wrote {args.output}", file=sys.stderr)
 
