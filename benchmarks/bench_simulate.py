@@ -112,6 +112,8 @@ def measure(model, route, irregularity, p, x0, duration, repeat, compiled, cold_
     row["init_s"] = time.perf_counter() - t0
     if compiled:  # a hit in the usual cache: the library is loaded (before the cache: compiled again)
         row["compile_cached_s"] = getattr(sim, "compile_s", row["init_s"])
+        # a cache miss (the first run after a change of the generated code) compiles here: say so
+        row["cache_hit"] = not getattr(sim, "compiled_now", False)
     runs = []
     for _ in range(repeat):
         t0, c0 = time.perf_counter(), time.process_time()
@@ -354,9 +356,11 @@ def main():
         print("  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(line, widths))))
     setup = [["track", "engine", "Simulator() s", "cold compile s", "cached load s"]]
     for r in rows:
+        cached = "-"
+        if "compile_cached_s" in r:
+            cached = f"{r['compile_cached_s']:.2f}" + ("" if r.get("cache_hit", True) else " (cache miss: compiled)")
         setup.append([r["track"], r["engine"], f"{r['init_s']:.2f}",
-                      f"{r['compile_cold_s']:.1f}" if "compile_cold_s" in r else "-",
-                      f"{r['compile_cached_s']:.2f}" if "compile_cached_s" in r else "-"])
+                      f"{r['compile_cold_s']:.1f}" if "compile_cold_s" in r else "-", cached])
     print()
     for line in setup:
         print("  ".join(f"{c:>15s}" for c in line))

@@ -193,10 +193,14 @@ class Simulator:
         # outputs: the model's outputs, the parameters in use (programmes) and the speed
         outs = ca.Function("outs", args, [model.functions["outputs"](xu, pa, ra), pa, Va])
         self.compile_s = 0.0
+        #: whether this Simulator compiled its library (False: loaded from the cache, or not compiled)
+        self.compiled_now = False
         if compiled:  # C code of the right-hand side, its Jacobian and the outputs, cached on disk
             t0 = _time.perf_counter()
-            dae, outs = compiled_functions([dae, outs], {"dae": {"is_diff_in": diff}})
+            report: dict = {}
+            dae, outs = compiled_functions([dae, outs], {"dae": {"is_diff_in": diff}}, report)
             self.compile_s = _time.perf_counter() - t0
+            self.compiled_now = report["compiled"]
         self._outputs = outs
         # record_time: the integrator's own clocks split a run's time (Result.stats) at the cost
         # of two clock reads per function call
@@ -485,7 +489,8 @@ def compiled_dir() -> Path:
     return Path(base) / "rail-modelgen" / "compiled"
 
 
-def compiled_functions(functions: list[ca.Function], options: dict | None = None) -> list[ca.Function]:
+def compiled_functions(functions: list[ca.Function], options: dict | None = None,
+                       report: dict | None = None) -> list[ca.Function]:
     """The functions (and the Jacobian of the first, which integrators ask for as ``jac_<name>``)
     as C, compiled by gcc into a shared library and loaded with ``casadi.external``.
 
@@ -495,7 +500,8 @@ def compiled_functions(functions: list[ca.Function], options: dict | None = None
     programmes' shapes) and the C code follows from them, so an equal hash is an equal library,
     and a second Simulator of the same model, route, irregularity and programmes loads it instead
     of compiling for minutes.  ``options`` gives ``external`` options by function name
-    (``is_diff_in`` must match the function's, or its Jacobian's layout differs)."""
+    (``is_diff_in`` must match the function's, or its Jacobian's layout differs).  ``report``, if
+    given, receives ``compiled``: True when the library was built now, False when it was cached."""
     options = options or {}
     cc = os.environ.get("CC", "gcc")
     command = [cc, *COMPILE_FLAGS]
@@ -504,6 +510,8 @@ def compiled_functions(functions: list[ca.Function], options: dict | None = None
         h.update(f.serialize().encode())
     folder = compiled_dir()
     lib = folder / f"rhs_{h.hexdigest()[:20]}.so"
+    if report is not None:
+        report["compiled"] = not lib.exists()
     if not lib.exists():
         cg = ca.CodeGenerator("rhs.c")
         for f in functions:
