@@ -251,6 +251,6 @@ def test_compiled_c_equals_the_sx_virtual_machine_and_is_cached(tmp_path, monkey
     np.testing.assert_allclose(c["wheelset.left.Y"], vm["wheelset.left.Y"], rtol=1e-12, atol=1e-9)
     assert len(list(tmp_path.glob("*.so"))) == 1
     again = Simulator(curving, route, irregularity=irr, compiled=True)
-    assert len(list(tmp_path.glob("*.so"))) == 1 and again.compile_s < 5
-    Simulator(curving, route, irregularity=german_irregularity("low", length=200.0, seed=2), compiled=True)
-    assert len(list(tmp_path.glob("*.so"))) == 2
+    assert len(list(tmp_path.glob("*.so"))) == 1 and not again.compiled_now  # loaded from the cache
+    other = Simulator(curving, route, irregularity=german_irregularity("low", length=200.0, seed=2), compiled=True)
+    assert len(list(tmp_path.glob("*.so"))) == 2 and other.compiled_now
