@@ -63,6 +63,15 @@ TARGETS = {"SX VM": 20.0, "C": 100.0}
 TIME_SPLIT = ("cpu_s", "rhs_s", "jac_s", "solver_s", "python_s", "outputs_s")
 
 
+def benchmark_case():
+    """(model, route, p, irregularity) of the benchmark: loco6/curving on seed000_R1200 at
+    100 km/h with the brakes released, and its German low track (1000 m, seed 1); the other
+    benchmark scripts run the same case."""
+    model = load_model(VEHICLE, VARIANT)
+    return (model, load_route(ROUTE), model.p(speed=SPEED, shoe__force=0),
+            german_irregularity("low", length=1000.0, seed=1))
+
+
 def machine() -> dict:
     cpu = platform.processor() or ""
     try:
@@ -316,10 +325,7 @@ def main():
     parser.add_argument("--output", type=Path, default=RESULTS, help=f"markdown file (default {RESULTS})")
     args = parser.parse_args()
     info = machine()
-    model = load_model(VEHICLE, VARIANT)
-    route = load_route(ROUTE)
-    irregularity = german_irregularity("low", length=1000.0, seed=1)
-    p = model.p(speed=SPEED, shoe__force=0)
+    model, route, p, irregularity = benchmark_case()
     rows = []
     with tempfile.TemporaryDirectory() as cold:
         for irr in (None, irregularity):

@@ -32,11 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_simulate import ROUTE, S0, SPEED, VARIANT, VEHICLE, machine, markdown
-from modelgen import load_model
+from bench_simulate import ROUTE, S0, VARIANT, VEHICLE, benchmark_case, machine, markdown
 from solvers.equilibrium import newton_equilibrium
 from solvers.irregularities import german_spectra, random_irregularity
-from solvers.route import load_route
 from solvers.simulate import Simulator, state_names
 
 RESULTS = Path(__file__).parent / "results" / "bench_steps.md"
@@ -67,9 +65,7 @@ def main():
     parser.add_argument("--output", type=Path, default=RESULTS)
     args = parser.parse_args()
     info = machine()
-    model = load_model(VEHICLE, VARIANT)
-    route = load_route(ROUTE)
-    p = model.p(speed=SPEED, shoe__force=0)
+    model, route, p, _ = benchmark_case()
     rows = []
     for label, irr in cases():
         sim = Simulator(model, route, irregularity=irr, chunk=int(round(args.duration / 0.01)))

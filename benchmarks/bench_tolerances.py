@@ -28,12 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_simulate import ROUTE, S0, SPEED, VARIANT, VEHICLE, machine, markdown
-from modelgen import load_model
+from bench_simulate import ROUTE, S0, VARIANT, VEHICLE, benchmark_case, machine, markdown
 from solvers.assessment import lowpass
 from solvers.equilibrium import newton_equilibrium
-from solvers.irregularities import german_irregularity
-from solvers.route import load_route
 from solvers.simulate import Simulator
 
 RESULTS = Path(__file__).parent / "results" / "bench_tolerances.md"
@@ -58,10 +55,8 @@ def main():
     parser.add_argument("--output", type=Path, default=RESULTS)
     args = parser.parse_args()
     info = machine()
-    model = load_model(VEHICLE, VARIANT)
-    route = load_route(ROUTE)
-    irr = german_irregularity("low", length=1000.0, seed=1) if args.track == "irregular" else None
-    p = model.p(speed=SPEED, shoe__force=0)
+    model, route, p, irregular = benchmark_case()
+    irr = irregular if args.track == "irregular" else None
     # at rest on the (displaced) rails at s0, as Simulator.run starts without x0
     x0 = newton_equilibrium(model, p, Simulator(model, route, irregularity=irr).inputs(model.r(), S0, p)).state
     rows, ref = [], None
