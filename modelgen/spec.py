@@ -662,31 +662,44 @@ class _Reader:
                                              clearance, pre, balanced))
         return elements
 
-    def read_shoes(self, bodies: dict[str, Body], known: set[str]) -> list[BrakeShoe]:
-        shoes: list[BrakeShoe] = []
-        raw = self.data.get("brake_shoes", [])
+    def brake_entries(self, section: str, bodies: dict[str, Body], known: set[str], host: str, kind: str,
+                      fields: set[str], template_fields: set[str], placement: str | None, placement_hint: str = ""):
+        """The checks ``[[brake_shoes]]`` and ``[[disc_brakes]]`` share, entry by entry: an array
+        of tables, known keys (``fields`` beside ``wheelset``, the ``host`` body key, ``template``
+        and ``placement``; ``template_fields`` and ``placement`` in a template of ``kind``), a wheelset,
+        another body as the host, and the placement ``ahead``/``behind`` (default
+        ``placement``, None: required).  Yields (key, item, wheelset, template, template name,
+        axle index, placement sign: +1 ahead, -1 behind)."""
+        raw = self.data.get(section, [])
         if not isinstance(raw, list):
-            self.fail("brake_shoes", "expected an array of tables [[brake_shoes]]")
+            self.fail(section, f"expected an array of tables [[{section}]]")
         for i, item in enumerate(raw):
-            key = f"brake_shoes[{i}]"
+            key = f"{section}[{i}]"
             item = self.table(item, key)
-            self.check_keys(item, key, {"wheelset", "unit_on", "template", "placement", "failed", *_SHOE_FIELDS})
+            self.check_keys(item, key, {"wheelset", host, "template", "placement", *fields})
             ws = item.get("wheelset")
             if not isinstance(bodies.get(ws), Wheelset):
                 self.fail(f"{key}.wheelset", f"'{ws}' is not a wheelset of this vehicle")
-            unit_on = item.get("unit_on")
-            if unit_on not in known or unit_on == ws:
-                self.fail(f"{key}.unit_on", f"'{unit_on}' is not another body of this vehicle")
-            tmpl, tname = self.template_of(item, key, "brake_shoe")
+            on = item.get(host)
+            if on not in known or on == ws:
+                self.fail(f"{key}.{host}", f"'{on}' is not another body of this vehicle")
+            tmpl, tname = self.template_of(item, key, kind)
             if tmpl is not None:
-                self.check_keys(tmpl, f"templates.{tname}", {"kind", "placement", *_SHOE_FIELDS})
-            placement = item.get("placement", (tmpl or {}).get("placement", "ahead"))
-            if placement not in ("ahead", "behind"):
-                self.fail(f"{key}.placement", "expected 'ahead' or 'behind'")
+                self.check_keys(tmpl, f"templates.{tname}", {"kind", "placement", *template_fields})
+            where = item.get("placement", (tmpl or {}).get("placement", placement))
+            if where not in ("ahead", "behind"):
+                self.fail(f"{key}.placement", "expected 'ahead' or 'behind'" + placement_hint)
+            index = "".join(ch for ch in ws if ch.isdigit()) or ws
+            yield key, item, ws, tmpl, tname, index, 1 if where == "ahead" else -1
+
+    def read_shoes(self, bodies: dict[str, Body], known: set[str]) -> list[BrakeShoe]:
+        shoes: list[BrakeShoe] = []
+        entries = self.brake_entries("brake_shoes", bodies, known, "unit_on", "brake_shoe", {"failed", *_SHOE_FIELDS},
+                                     set(_SHOE_FIELDS), "ahead")
+        for key, item, ws, tmpl, tname, index, placement in entries:
             failed = item.get("failed", [False, False])
             if not (isinstance(failed, list) and len(failed) == 2 and all(isinstance(f, bool) for f in failed)):
                 self.fail(f"{key}.failed", "expected [left, right] as two booleans")
-            index = "".join(ch for ch in ws if ch.isdigit()) or ws
             law = item.get("friction", (tmpl or {}).get("friction"))
             law = law if isinstance(law, str) and not law.strip()[:1].isdigit() else ""
             if law and law != "composite_high":
@@ -698,34 +711,17 @@ class _Reader:
                 vals.setdefault("friction", "")
                 vals["friction_law"] = law
                 failed_name = self.add_param(f"{sname}.failed", "dimensionless", float(is_failed), "spec")
-                shoes.append(BrakeShoe(sname, ws, unit_on, side, 1 if placement == "ahead" else -1,
-                                       failed=failed_name, **vals))
+                shoes.append(BrakeShoe(sname, ws, item["unit_on"], side, placement, failed=failed_name, **vals))
         return shoes
 
     def read_discs(self, bodies: dict[str, Body], known: set[str]) -> list[DiscBrake]:
         """``[[disc_brakes]]``: one entry per wheelset, one disc per value of ``lateral``, named
         ``disc<axle>_<k>`` (k = 1, 2, ... in the order of ``lateral``)."""
         discs: list[DiscBrake] = []
-        raw = self.data.get("disc_brakes", [])
-        if not isinstance(raw, list):
-            self.fail("disc_brakes", "expected an array of tables [[disc_brakes]]")
-        for i, item in enumerate(raw):
-            key = f"disc_brakes[{i}]"
-            item = self.table(item, key)
-            self.check_keys(item, key, {"wheelset", "caliper_on", "template", "placement", "lateral", *_DISC_FIELDS})
-            ws = item.get("wheelset")
-            if not isinstance(bodies.get(ws), Wheelset):
-                self.fail(f"{key}.wheelset", f"'{ws}' is not a wheelset of this vehicle")
-            caliper_on = item.get("caliper_on")
-            if caliper_on not in known or caliper_on == ws:
-                self.fail(f"{key}.caliper_on", f"'{caliper_on}' is not another body of this vehicle")
-            tmpl, tname = self.template_of(item, key, "disc_brake")
-            if tmpl is not None:
-                self.check_keys(tmpl, f"templates.{tname}", {"kind", "placement", "lateral", *_DISC_FIELDS})
-            placement = item.get("placement", (tmpl or {}).get("placement"))
-            if placement not in ("ahead", "behind"):
-                self.fail(f"{key}.placement", "expected 'ahead' or 'behind' (pads ahead of or behind the axle)")
-            index = "".join(ch for ch in ws if ch.isdigit()) or ws
+        disc_fields = {"lateral", *_DISC_FIELDS}
+        entries = self.brake_entries("disc_brakes", bodies, known, "caliper_on", "disc_brake", disc_fields, disc_fields,
+                                     None, " (pads ahead of or behind the axle)")
+        for key, item, ws, tmpl, tname, index, placement in entries:
             owner = f"disc{index}"
             if any(d.wheelset == ws for d in discs):
                 self.fail(f"{key}.wheelset", f"'{ws}' has a [[disc_brakes]] entry already (one entry per wheelset)")
@@ -738,7 +734,7 @@ class _Reader:
                               axes=tuple(str(k) for k in range(1, len(values) + 1)))
             vals = {f: self.field(item, tmpl, owner, tname, key, f, kind) for f, kind in _DISC_FIELDS.items()}
             for k, lat in enumerate(lats, start=1):
-                discs.append(DiscBrake(f"{owner}_{k}", ws, caliper_on, 1 if placement == "ahead" else -1, lat, **vals))
+                discs.append(DiscBrake(f"{owner}_{k}", ws, item["caliper_on"], placement, lat, **vals))
         return discs
 
     def read_drives(self, bodies: dict[str, Body]) -> list[Drive]:
