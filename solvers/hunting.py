@@ -122,8 +122,5 @@ def nonlinear_critical_speed(model: Model, p=None, *, v_min: float = 10 * KMH, v
                                 simulator=sim, **run_options))
         return runs[-1].hunting
 
-    lo, hi, _, below = lowest_unstable(hunts, v_min, v_max, step, tol)
-    out = NonlinearCriticalSpeed(None, None, dof, disturbance, threshold, v_max, runs, below)
-    if hi is not None:
-        out.speed, out.bracket = (hi if below else 0.5 * (lo + hi)), (lo, hi)
-    return out
+    speed, bracket, _, below = lowest_unstable(hunts, v_min, v_max, step, tol)
+    return NonlinearCriticalSpeed(speed, bracket, dof, disturbance, threshold, v_max, runs, below)

@@ -110,16 +110,17 @@ def lowest_unstable(unstable, v_min: float, v_max: float, step: float, tol: floa
     """Bracket the lowest speed at which ``unstable(v)`` holds on the grid v_min, v_min + step,
     ..., v_max, then bisect the bracket to ``tol``.
 
-    Returns (lo, hi, evaluations, below_range): ``unstable(hi)`` and not ``unstable(lo)``;
-    lo = 0 and hi = v_min with below_range when the lowest grid speed is already unstable;
-    lo = hi = None when no grid speed is."""
+    Returns (speed, bracket, evaluations, below_range): bracket = (lo, hi) with ``unstable(hi)``
+    and not ``unstable(lo)``, speed its midpoint; when the lowest grid speed is already unstable,
+    bracket = (0, v_min), speed = v_min and below_range; speed = bracket = None when no grid
+    speed is unstable."""
     evals = 0
     lo = None
     for v in np.arange(v_min, v_max + 0.5 * step, step):
         evals += 1
         if unstable(v):
             if lo is None:
-                return (0.0, v, evals, True)
+                return (v, (0.0, v), evals, True)
             hi = v
             break
         lo = v
@@ -132,19 +133,16 @@ def lowest_unstable(unstable, v_min: float, v_max: float, step: float, tol: floa
             hi = mid
         else:
             lo = mid
-    return (lo, hi, evals, False)
+    return (0.5 * (lo + hi), (lo, hi), evals, False)
 
 
 def critical_speed(model: Model, p=None, r=None, v_min: float = 10 * KMH, v_max: float = 800 * KMH,
                    step: float = 10 * KMH, tol: float = 0.1 * KMH) -> CriticalSpeed:
     """Lowest speed (m/s) at which the least-damped mode loses its damping, to ``tol``."""
-    lo, hi, evals, below = lowest_unstable(lambda v: max_real_part(model, v, p, r) > 0, v_min, v_max, step, tol)
-    if hi is None:
+    vc, bracket, evals, below = lowest_unstable(lambda v: max_real_part(model, v, p, r) > 0, v_min, v_max, step, tol)
+    if vc is None:
         return CriticalSpeed(None, None, None, v_max, evals)
-    if below:
-        return CriticalSpeed(hi, (lo, hi), _crossing(modes(model, hi, p, r)), v_max, evals, below_range=True)
-    vc = 0.5 * (lo + hi)
-    return CriticalSpeed(vc, (lo, hi), _crossing(modes(model, vc, p, r)), v_max, evals)
+    return CriticalSpeed(vc, bracket, _crossing(modes(model, vc, p, r)), v_max, evals, below_range=below)
 
 
 def _crossing(all_modes: list[Mode]) -> Mode:

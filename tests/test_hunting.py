@@ -25,10 +25,10 @@ def wheelset():
 
 def _speed_with_growth(model, sigma, v_lo, v_hi):
     """The speed (m/s) in [v_lo, v_hi] at which the least damped mode grows at sigma (1/s)."""
-    lo, hi, _, below = st.lowest_unstable(lambda v: st.max_real_part(model, v) > sigma, v_lo, v_hi,
-                                          v_hi - v_lo, 0.01 * st.KMH)
-    assert hi is not None and not below
-    return 0.5 * (lo + hi)
+    speed, _, _, below = st.lowest_unstable(lambda v: st.max_real_part(model, v) > sigma, v_lo, v_hi,
+                                            v_hi - v_lo, 0.01 * st.KMH)
+    assert speed is not None and not below
+    return speed
 
 
 def test_linear_wheelset_boundary_lies_where_the_decay_fills_the_run(wheelset):
