@@ -188,7 +188,9 @@ class _Assembler:
         x0, y0, z0 = b["position"]
         r = (nominal[0] - x0) * B.x + (nominal[1] - y0) * B.y + (nominal[2] - z0) * B.z
         if "modal" in b:
-            return self.modal_point(body_name, nominal, r, label)
+            point = self.modal_point(body_name, nominal, r, label, material)
+            if point is not None:
+                return point
         pt = cm.locatenew(label, r)
         omega = b.get("spin", b["frame"]) if material else b["frame"]
         pt.set_vel(self.N, cm.vel(self.N) + omega.ang_vel_in(self.N).cross(r))
@@ -201,7 +203,8 @@ class _Assembler:
         flex = getattr(body, "flexible", None)
         if not flex or "modes" not in active or flex["modes"] == 0:
             return None
-        where = f"bodies.{body.name}.flexible"
+        is_ws = isinstance(body, specmod.Wheelset)
+        where = f"{'wheelsets' if is_ws else 'bodies'}.{body.name}.flexible"
         if body.hung_on:
             raise specmod.SpecError(self.spec.file, where, "an axle-hung body cannot be flexible")
         try:
@@ -210,6 +213,10 @@ class _Assembler:
             raise specmod.SpecError(self.spec.file, f"{where}.file", str(exc)) from None
         if data.sha256 != flex["sha256"]:
             raise specmod.SpecError(self.spec.file, f"{where}.file", "the modal file changed since the spec was read")
+        if is_ws and (data.kind != "attached" or data.axis != "y"):
+            raise specmod.SpecError(self.spec.file, f"{where}.file", (
+                "a wheelset spins: it can carry only parts' modes that are axisymmetric about its axle "
+                f"(kind 'attached', axis 'y'; the file has kind {data.kind!r}, axis {data.axis!r})"))
         eta, rate = [], []
         for k in range(1, data.n_modes + 1):
             qk = dynamicsymbols(f"{_safe(body.name)}_mode{k}")
@@ -221,15 +228,21 @@ class _Assembler:
             rate.append(uk)
         return dict(data=data, eta=eta, rate=rate)
 
-    def modal_point(self, body_name: str, nominal: tuple, r, label: str) -> Point:
+    def modal_point(self, body_name: str, nominal: tuple, r, label: str, material: bool = False) -> Point | None:
         """The interface node of a flexible body at ``nominal``: rigid offset r plus the
         deformation u = sum_k Phi_k eta_k (body axes), moving with the exact time derivative
-        of its position.  The node is found at the spec's values of the positions (1 mm)."""
+        of its position.  The node is found at the spec's values of the positions (1 mm).  On a
+        body with ``attached`` parts' modes a point that is no node is on the rigid body (None).
+        A wheelset's ``material`` point there also turns with the spin: its velocity adds
+        spin x (r + u), exact for the axisymmetric modes a wheelset carries (the deformation at a
+        point fixed in the axle frame is the same whichever material point is there)."""
         b = self.bodies[body_name]
         B, cm, data = b["frame"], b["cm"], b["modal"]["data"]
         values = [float(sp.sympify(c).subs({self.sym[n]: self.spec.params[n].value for n in self.param_names}))
                   for c in (r.dot(B.x), r.dot(B.y), r.dot(B.z))]
         i = data.node_at(values)
+        if i < 0 and data.kind == "attached":
+            return None
         if i < 0:
             near = data.node_names[int(np.argmin(np.linalg.norm(data.nodes - np.array(values), axis=1)))]
             raise specmod.SpecError(self.spec.file, label, (
@@ -241,7 +254,10 @@ class _Assembler:
                  if shape[a, k] != 0.0), sp.S.Zero * B.x)
         rel = r + u
         pt = cm.locatenew(label, rel)
-        pt.set_vel(self.N, cm.vel(self.N) + rel.dt(self.N))
+        vel = cm.vel(self.N) + rel.dt(self.N)
+        if material and "spin" in b:
+            vel += b["spin"].ang_vel_in(B).cross(rel)
+        pt.set_vel(self.N, vel)
         return pt
 
     def modal_inertia(self, u_all, kdd) -> tuple[sp.Matrix, sp.Matrix]:
@@ -256,7 +272,10 @@ class _Assembler:
         that field, F*_r = -int rho a . dv/du_r dV, are, for a rigid speed r,
         -(v_O,r . d/dt(B S_t eta') + omega_r . B S_r eta''), and for a modal speed k
         -(B S_t,k . a_O + B S_r,k . alpha + (M_ee eta'')_k); the modal stiffness and damping
-        -K_ee eta - C_ee eta' and the weight -g N.z . B S_t,k act on the modal rows.  Left out
+        -K_ee eta - C_ee eta' and the weight -g N.z . B S_t,k act on the modal rows.  On a
+        wheelset omega is the spinning material's (its parts' modes are axisymmetric about the
+        axle, so S_t and S_r lie along it and are the same in the spinning frame): the spin
+        couples with a disc's torsion through S_r, and its rate of change drives it.  Left out
         besides: the centrifugal load of the modes and its counterpart in the moment rows, and
         the modes' gyroscopic coupling (both second order in the body's rotation rate); the two
         left-out pairs do no work together, so the equations keep the energy T + V ([Shabana2005],
@@ -272,7 +291,9 @@ class _Assembler:
             B, cm, fl = b["frame"], b["cm"], b["modal"]
             data, eta, rate = fl["data"], fl["eta"], fl["rate"]
             vO = cm.vel(self.N).subs(kdd)
-            w = B.ang_vel_in(self.N).subs(kdd)
+            # the material's angular velocity: a wheelset's includes its spin (its parts' modes
+            # are axisymmetric about the axle, so S_t and S_r lie along it in either frame)
+            w = b.get("spin", B).ang_vel_in(self.N).subs(kdd)
             aO = vO.dt(self.N).subs(kdd)
             al = w.dt(self.N).subs(kdd)
             St = [sum((float(data.S_t[a, k]) * ax for a, ax in enumerate((B.x, B.y, B.z))), sp.S.Zero * B.x)
@@ -397,7 +418,8 @@ class _Assembler:
         The pads sit at the friction radius ahead of (or behind) the axle, at axle height, in the
         disc's plane; their friction faces x mu F_N (Eq. 6) act on the disc along the tangent
         there (vertical), opposing the disc's surface velocity; the caliper takes the reaction at
-        the same point.  Disc and caliper are rigid (the paper's modal bodies are not modelled)."""
+        the same point.  On a flexible caliper or disc the pad point is an interface node of
+        its modes (:meth:`point_on`), so the friction loads them through Kane's method."""
         wb = self.bodies[d.wheelset]
         x0, y0, z0 = wb["position"]
         rf = self.p(d.friction_radius)

@@ -106,13 +106,15 @@ def free_beam_frequencies(length: float, width: float, height: float, material=S
 
 # -- 3-D solids, Craig-Bampton ------------------------------------------------------------------
 
-def _elasticity(mesh, material):
-    from skfem import Basis, BilinearForm, ElementHex1, ElementVector
+def _elasticity(mesh, material, quadratic: bool = False):
+    from skfem import Basis, BilinearForm, ElementHex1, ElementHex2, ElementVector, MeshHex2
     from skfem.helpers import dot
     from skfem.models.elasticity import lame_parameters, linear_elasticity
 
     E, nu, rho = material
-    basis = Basis(mesh, ElementVector(ElementHex1()))
+    if quadratic:  # triquadratic hexahedra: no shear locking in bending with one element across
+        mesh = MeshHex2.from_mesh(mesh)
+    basis = Basis(mesh, ElementVector(ElementHex2() if quadratic else ElementHex1()))
     K = linear_elasticity(*lame_parameters(E, nu)).assemble(basis)
 
     @BilinearForm
@@ -188,6 +190,16 @@ def _box(lengths, divisions, origin=(0.0, 0.0, 0.0)):
     return MeshHex.init_tensor(*axes)
 
 
+def _annulus(tensor):
+    """The (r, theta, y) tensor mesh ``tensor`` mapped onto the annulus about y, its seam closed:
+    the nodes at theta = 2 pi are those at 0 (so that the two merge exactly)."""
+    from skfem import MeshHex
+
+    R, T, Y = tensor.p
+    T = np.where(np.isclose(T, 2 * np.pi), 0.0, T)
+    return MeshHex(np.vstack([R * np.cos(T), Y, R * np.sin(T)]), tensor.t).remove_duplicate_nodes()
+
+
 def brake_disc(material=STEEL_65MN, modes: int = 6, outer: float = 0.3, inner: float = 0.132,
                thickness: float = 0.0666, rings: int = 3, sectors: int = 36, layers: int = 2) -> ModalBody:
     """Seed 001's axle-mounted brake disc (65Mn, Table 3) as a solid annulus about the y axis
@@ -203,8 +215,7 @@ def brake_disc(material=STEEL_65MN, modes: int = 6, outer: float = 0.3, inner: f
     th = np.linspace(0.0, 2 * np.pi, sectors + 1)
     yy = np.linspace(-thickness / 2, thickness / 2, layers + 1)
     m = MeshHex.init_tensor(r, th, yy)
-    R, T, Y = m.p
-    mesh = MeshHex(np.vstack([R * np.cos(T), Y, R * np.sin(T)]), m.t).remove_duplicate_nodes()
+    mesh = _annulus(m)
     rf = min(max(0.25, inner), outer)
     rf = r[int(np.argmin(np.abs(r - rf)))]
     interface = {"hub_top": [0, 0, inner], "hub_bottom": [0, 0, -inner], "hub_front": [inner, 0, 0],
@@ -247,6 +258,180 @@ def brake_caliper(material=CAST_IRON, modes: int = 6, mounts: bool = False) -> M
                                  "0.20 x 0.030 x 0.12 m 0.10 m apart, bridge 0.16 x 0.04 x 0.12 m; E 169 GPa, "
                                  "nu 0.28, rho 7800 kg/m^3 (seed 001 Table 3)"
                                  + ("; three-point mounting on the bridge's back" if mounts else "")))
+
+
+# -- parts clamped to a rigid body ("attached" modes) ----------------------------------------------
+
+def clamped_modes(mesh, material, clamped, interface: dict[str, np.ndarray], modes: int, axisymmetric: bool = False,
+                  candidates: int = 40, quadratic: bool = True, source: str = "") -> ModalBody:
+    """The normal modes of a part held fixed where ``clamped(x)`` (points (3, n) -> bool) is
+    true: the elastic modes of a part bolted to a rigid body, which carries the part's rigid
+    motion (:mod:`modelgen.modal`, kind ``"attached"``).  Triquadratic hexahedra (``quadratic``)
+    unless told otherwise.  ``interface``: name -> point (mesh coordinates) of the mesh vertices
+    where elements attach.  With ``axisymmetric`` the part is a solid of revolution about the
+    mesh's y axis, and only modes with zero nodal diameters are kept (the first ``modes`` of
+    ``candidates`` computed): their displacement, in cylindrical components, is the same at
+    every angle (checked on the mesh vertices to 1e-6 of the mode's largest), so they look the
+    same from a frame that spins with the part and from one that does not.  Nodes, ``centre``
+    and the invariants (S_r about the mesh origin) are in mesh coordinates: :func:`placed` moves
+    them onto their body."""
+    basis, K, M = _elasticity(mesh, material, quadratic)
+    fixed = basis.get_dofs(lambda x: clamped(x)).all()
+    free = np.setdiff1d(np.arange(basis.N), fixed)
+    want = candidates if axisymmetric else modes
+    lam, V = eigsh(K[free][:, free].tocsc(), k=want, M=M[free][:, free].tocsc(), sigma=0.0, which="LM",
+                   v0=np.ones(len(free)))
+    order = np.argsort(lam)
+    X = np.zeros((basis.N, want))
+    X[free] = V[:, order]
+    lam = lam[order]
+    X /= np.sqrt(np.einsum("ik,ik->k", X, M @ X))
+    # a mode's sign is arbitrary: fix it (a fixed pseudo-random weighting positive), so that the
+    # same mesh writes the same file
+    X *= np.sign(np.random.default_rng(0).standard_normal(basis.N) @ X)[None, :]
+    dofs = basis.nodal_dofs  # (3, vertices)
+    verts = basis.doflocs[:, dofs[0]]  # the vertices
+    if axisymmetric:
+        r = np.hypot(verts[0], verts[2])
+        th = np.arctan2(verts[2], verts[0])
+        ring = np.round(np.vstack([r, verts[1]]) / 1e-6).astype(np.int64)
+        _, group = np.unique(ring, axis=1, return_inverse=True)
+        group = group.ravel()
+        keep = []
+        for k in range(want):
+            ux, uy, uz = (X[dofs[c], k] for c in range(3))
+            cyl = np.vstack([ux * np.cos(th) + uz * np.sin(th), -ux * np.sin(th) + uz * np.cos(th), uy])
+            scale = np.abs(cyl).max()
+            spread = max((np.ptp(cyl[:, group == g], axis=1).max() for g in np.unique(group[r > 1e-9])), default=0.0)
+            if spread <= 1e-6 * scale:
+                keep.append(k)
+        if len(keep) < modes:
+            raise ValueError(f"only {len(keep)} axisymmetric modes among the first {want}; compute more candidates")
+        keep = keep[:modes]
+    else:
+        keep = list(range(modes))
+    X, lam = X[:, keep], lam[keep]
+    # rigid translations and rotations about the mesh origin: the DOFs are point values of one
+    # displacement component each (Lagrange elements), so the linear fields are exact on them
+    comp = np.zeros(basis.N, dtype=int)
+    for group in (basis.nodal_dofs, basis.edge_dofs, basis.facet_dofs, basis.interior_dofs):
+        assert group.shape[0] in (0, 3), "one DOF per component and entity (Hex1, Hex2)"
+        for c in range(group.shape[0]):
+            comp[group[c]] = c
+    at = basis.doflocs[comp, np.arange(basis.N)]  # x_c at each DOF
+    trans = (comp[:, None] == np.arange(3)[None, :]).astype(float)
+    pos = at[:, None] * trans  # the field u = x
+    xyz = basis.doflocs.T  # (N, 3)
+    rot = np.column_stack([np.cross(np.eye(3)[a], xyz)[np.arange(basis.N), comp] for a in range(3)])
+    mass = float(trans[:, 0] @ (M @ trans[:, 0]))
+    centre = np.array([trans[:, a] @ (M @ pos[:, a]) for a in range(3)]) / mass  # int rho x dV / m
+    J_origin = rot.T @ (M @ rot)
+    J = (J_origin + J_origin.T) / 2 - mass * (np.dot(centre, centre) * np.eye(3) - np.outer(centre, centre))
+    node_ids = [int(np.argmin(np.linalg.norm(verts.T - np.asarray(p)[None, :], axis=1))) for p in interface.values()]
+    for (name, p), j in zip(interface.items(), node_ids):
+        if np.linalg.norm(verts[:, j] - p) > 1e-9:
+            raise ValueError(f"interface point '{name}' {tuple(p)} is not a mesh vertex")
+    MX = M @ X
+    shapes = np.stack([np.vstack([X[dofs[c, j]] for c in range(3)]) for j in node_ids])
+    n = len(keep)
+    return ModalBody(
+        kind="attached", mass=mass, centre=centre, inertia=J,
+        nodes=verts[:, node_ids].T.copy(), node_names=list(interface), shapes=shapes,
+        modal_mass=np.eye(n), modal_stiffness=np.diag(lam), modal_damping=np.zeros((n, n)),
+        S_t=trans.T @ MX, S_r=rot.T @ MX, axis="y" if axisymmetric else "",
+        source=(f"{source}; scikit-fem {'triquadratic' if quadratic else 'trilinear'} hexahedra, {mesh.t.shape[1]} "
+                f"elements, {basis.N} DOF; clamped normal modes"
+                + (f", the first {n} with zero nodal diameters" if axisymmetric else f", the first {n}")))
+
+
+def placed(parts, name: str = "") -> ModalBody:
+    """One ``"attached"`` modal body from parts on the same rigid body: ``parts`` is a list of
+    (part, offset, prefix), the part's mesh origin at ``offset`` (m) from the body's centre of
+    mass, axes parallel.  The modes are the parts' side by side (block-diagonal matrices), the
+    node names prefixed, the nodes and S_r (S_r about the body's centre: S_r + d x S_t) moved."""
+    from scipy.linalg import block_diag
+
+    nodes, names, shapes, St, Sr, Ms, Ks, Cs = [], [], [], [], [], [], [], []
+    total = sum(n_ for n_ in (p.n_modes for p, _, _ in parts))
+    start = 0
+    mass, first = 0.0, np.zeros(3)
+    for part, offset, prefix in parts:
+        if part.kind != "attached":
+            raise ValueError("placed() combines attached (clamped) mode sets only")
+        d = np.asarray(offset, float)
+        n = part.n_modes
+        rows = np.zeros((len(part.node_names), 3, total))
+        rows[:, :, start:start + n] = part.shapes
+        nodes.append(part.nodes + d)
+        names += [f"{prefix}{nm}" for nm in part.node_names]
+        shapes.append(rows)
+        St.append(part.S_t)
+        Sr.append(part.S_r + np.cross(d, part.S_t, axisa=0, axisb=0, axisc=0))
+        Ms.append(part.modal_mass), Ks.append(part.modal_stiffness), Cs.append(part.modal_damping)
+        mass += part.mass
+        first += part.mass * (part.centre + d)
+        start += n
+    centre = first / mass
+    J = np.zeros((3, 3))
+    for part, offset, _ in parts:
+        c = part.centre + np.asarray(offset, float) - centre
+        J += part.inertia + part.mass * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+    axes = {p.axis for p, _, _ in parts}
+    return ModalBody(
+        kind="attached", mass=mass, centre=centre, inertia=J, nodes=np.vstack(nodes), node_names=names,
+        shapes=np.concatenate(shapes, axis=0), modal_mass=block_diag(*Ms), modal_stiffness=block_diag(*Ks),
+        modal_damping=block_diag(*Cs), S_t=np.hstack(St), S_r=np.hstack(Sr), axis=axes.pop() if len(axes) == 1 else "",
+        source=f"{name}: " + "; ".join(f"{prefix.rstrip('_')} at {tuple(round(float(v), 6) for v in off)} m: {p.source}"
+                                      for p, off, prefix in parts))
+
+
+def disc_on_axle(material=STEEL_65MN, modes: int = 2, outer: float = 0.3, inner: float = 0.132,
+                 thickness: float = 0.0666, friction_radius: float = 0.25, sectors: int = 24) -> ModalBody:
+    """Seed 001's brake disc (the annulus of :func:`brake_disc`: 65Mn, Table 3; 0.30 m / 0.132 m
+    bore / 66.6 mm) shrunk onto its axle: clamped at the bore, and only its modes with zero
+    nodal diameters (umbrella, in-plane torsion, ...), the ones that a frame spinning with the
+    disc and a frame that does not see alike (:func:`clamped_modes`).  The pads' points are
+    mesh vertices at the friction radius behind the axle (x < 0) on both faces:
+    ``pad_behind_left`` (y = +thickness/2), ``pad_behind_right``.  Mesh: triquadratic, one
+    element across the thickness, rings 0.132-0.25 m in three and 0.25-0.30 m in one, 24
+    sectors."""
+    from skfem import MeshHex
+
+    r = np.concatenate([np.linspace(inner, friction_radius, 4), [outer]])
+    th = np.linspace(0.0, 2 * np.pi, sectors + 1)
+    yy = np.array([-thickness / 2, thickness / 2])
+    m = MeshHex.init_tensor(r, th, yy)
+    mesh = _annulus(m)
+    interface = {"pad_behind_left": np.array([-friction_radius, thickness / 2, 0.0]),
+                 "pad_behind_right": np.array([-friction_radius, -thickness / 2, 0.0])}
+    return clamped_modes(mesh, material, lambda x: np.hypot(x[0], x[2]) < inner + 1e-9, interface, modes,
+                         axisymmetric=True,
+                         source=(f"seed 001 brake disc on its axle (assumed geometry): solid annulus r {inner:g}-"
+                                 f"{outer:g} m, {thickness:g} m thick, clamped at the bore; 65Mn E {material[0]:g} Pa, "
+                                 f"nu {material[1]:g}, rho {material[2]:g} kg/m^3 (seed 001 Table 3)"))
+
+
+def hanger_on_frame(material=CAST_IRON, modes: int = 3, thickness: float = 0.0525, length: float = 0.16,
+                    elements: int = 4) -> ModalBody:
+    """Seed 001's caliper hanger (cast iron, Table 3) as a bracket plate bolted to the bogie frame
+    at its top and carrying the caliper at its foot (assumed: 0.16 m wide (y), ``thickness``
+    0.0525 m (x), ``length`` 0.16 m (z): 10.48 kg against Table 1's 10.5 kg; stocky, because it
+    takes the caliper's brake torque, 7 kN of pad friction 0.39 m ahead of it, as a bending
+    moment: 2.7 kN m tilts its foot by 0.6 mrad).  Mesh coordinates are the caliper's of
+    :func:`brake_caliper` with ``mounts``: the plate lies behind the caliper's bridge (x from
+    -thickness to 0), its foot level with the bridge's bottom (z = -0.06), its clamped top at
+    z = length - 0.06.  Interface nodes on its front face at the caliper's three mounting
+    points: ``top`` (0, 0, 0.06), ``left`` (0, 0.08, -0.06), ``right`` (0, -0.08, -0.06).
+    Mesh: triquadratic, 1 x 4 x ``elements`` (the length a multiple of 0.04 m, so that the
+    mounting points are vertices)."""
+    wide, foot = 0.16, -0.06
+    mesh = _box((thickness, wide, length), (1, 4, elements), (-thickness, -wide / 2, foot))
+    interface = {"top": np.array([0.0, 0.0, 0.06]), "left": np.array([0.0, wide / 2, foot]),
+                 "right": np.array([0.0, -wide / 2, foot])}
+    return clamped_modes(mesh, material, lambda x: np.isclose(x[2], foot + length), interface, modes,
+                         source=(f"seed 001 caliper hanger (assumed geometry): cast-iron plate {wide:g} x {thickness:g} x "
+                                 f"{length:g} m clamped at its top; E {material[0]:g} Pa, nu {material[1]:g}, "
+                                 f"rho {material[2]:g} kg/m^3 (seed 001 Table 3)"))
 
 
 def with_modal_damping(body: ModalBody, ratio: float) -> ModalBody:

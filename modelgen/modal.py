@@ -9,10 +9,11 @@ needs of the finite-element model is written once into one NumPy ``.npz`` file:
 array               unit             what
 ==================  ===============  ===========================================================
 ``format``          --               the string ``"rail-modelgen modal body 1"``
-``kind``            --               ``"normal"`` (mass-normalised free-free normal modes) or
+``kind``            --               ``"normal"`` (mass-normalised free-free normal modes),
                                      ``"craig_bampton"`` (a Craig-Bampton basis: static
                                      constraint modes of the interface nodes and fixed-interface
-                                     normal modes, Craig and Bampton 1968)
+                                     normal modes, Craig and Bampton 1968) or ``"attached"``
+                                     (normal modes of parts clamped to the body, see below)
 ``units``           --               JSON text: the unit of every array below (all required)
 ``mass``            kg               mass of the finite-element model
 ``centre``          m                its centre of mass in the model's coordinates (3,)
@@ -28,7 +29,18 @@ array               unit             what
 ``S_r``             kg m^2           int rho x0 x Phi dV (3, n): their angular momentum about the
                                      centre of mass per unit rate
 ``source``          --               text: how the file was made (mesh, material, reduction)
+``axis``            --               optional: ``"y"`` if every mode is axisymmetric about the
+                                     body's y axis (zero nodal diameters), ``""`` otherwise
 ==================  ===============  ===========================================================
+
+``"attached"`` mode sets describe flexible parts bolted to an otherwise rigid body (a bogie
+frame's brake hangers, a wheelset's brake discs): the normal modes of the parts with their
+fastenings clamped, which the body's rigid motion carries.  Their nodes, ``centre`` and S_r are
+given about the body's centre of mass (the spec's position), ``mass``, ``inertia`` are the parts'
+(their rigid share stays in the spec's mass and inertia), and a point of the body that is not
+an interface node is a point of its rigid part.  A spinning wheelset can carry only
+axisymmetric parts' modes (``axis = "y"``): a mode with nodal diameters travels round a
+spinning disc and is not a fixed shape in the wheelset's non-spinning axle frame.
 
 Modal coordinates are dimensionless (amplitudes of shapes given in metres).  The floating frame
 carries the rigid-body motion, so the mode set must not contain it: a mode with a natural
@@ -50,7 +62,8 @@ from pathlib import Path
 import numpy as np
 
 FORMAT = "rail-modelgen modal body 1"
-KINDS = ("normal", "craig_bampton")
+KINDS = ("normal", "craig_bampton", "attached")
+AXES = ("", "y")
 #: the unit each array must be given in (SI, as the derivation uses them)
 UNITS = {"mass": "kg", "centre": "m", "inertia": "kg m^2", "nodes": "m", "shapes": "m",
          "modal_mass": "kg m^2", "modal_stiffness": "N m", "modal_damping": "N m s",
@@ -105,6 +118,7 @@ class ModalBody:
     source: str = ""
     file: str = ""
     sha256: str = ""
+    axis: str = ""  # "y": every mode axisymmetric about the body's y axis
 
     @property
     def n_modes(self) -> int:
@@ -122,7 +136,8 @@ class ModalBody:
         s = slice(0, n)
         return ModalBody(self.kind, self.mass, self.centre, self.inertia, self.nodes, self.node_names,
                          self.shapes[:, :, s], self.modal_mass[s, s], self.modal_stiffness[s, s],
-                         self.modal_damping[s, s], self.S_t[:, s], self.S_r[:, s], self.source, self.file, self.sha256)
+                         self.modal_damping[s, s], self.S_t[:, s], self.S_r[:, s], self.source, self.file, self.sha256,
+                         self.axis)
 
     def node_at(self, offset, tol: float = 1e-3) -> int:
         """Index of the interface node at ``offset`` (m, from the centre of mass, body axes), or -1."""
@@ -219,8 +234,12 @@ def read(path) -> ModalBody:
             fail(key, f"indefinite (smallest eigenvalue {eig.min():.3g})")
         if definite and key != "modal_stiffness" and eig.size and eig.min() <= 0:
             fail(key, "not positive definite")
+    axis = _text(data["axis"]) if "axis" in data else ""
+    if axis not in AXES:
+        fail("axis", f"expected 'y' (modes axisymmetric about y) or '', got {axis!r}")
     body = ModalBody(kind, mass, centre, inertia, nodes, names, shapes, M, K, C, S_t, S_r,
-                     _text(data["source"]) if "source" in data else "", str(path), hashlib.sha256(raw).hexdigest())
+                     _text(data["source"]) if "source" in data else "", str(path), hashlib.sha256(raw).hexdigest(),
+                     axis)
     if n:
         f = body.frequencies()
         if f.min() < RIGID_MODE_HZ:
@@ -243,7 +262,8 @@ def write(path, body: ModalBody) -> Path:
                   shapes=np.asarray(body.shapes, float), modal_mass=np.asarray(body.modal_mass, float),
                   modal_stiffness=np.asarray(body.modal_stiffness, float),
                   modal_damping=np.asarray(body.modal_damping, float),
-                  S_t=np.asarray(body.S_t, float), S_r=np.asarray(body.S_r, float), source=np.array(body.source))
+                  S_t=np.asarray(body.S_t, float), S_r=np.asarray(body.S_r, float), source=np.array(body.source),
+                  **({"axis": np.array(body.axis)} if body.axis else {}))
     path = Path(path)
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:

@@ -212,8 +212,8 @@ class _Reader:
                     self.fail(key, "body name used twice")
                 if "." in bname or "*" in bname:
                     self.fail(key, "a body name may not contain '.' or '*'")
-                extra = {"template"} | ({"products", "hung_on", "flexible"} if cls is Body
-                                        else set(_CONTACT_FIELDS) | {"contact"})
+                extra = {"template", "flexible"} | ({"products", "hung_on"} if cls is Body
+                                                    else set(_CONTACT_FIELDS) | {"contact"})
                 self.check_keys(item, key, set(fields) | extra)
                 tmpl, tname = self.template_of(item, key, "wheelset" if cls is Wheelset else "body")
                 if tmpl is not None:
@@ -224,7 +224,7 @@ class _Reader:
                                                   vector=True, axes=("xy", "yz", "zx"))
                 if cls is Body and "hung_on" in item:
                     vals["hung_on"] = str(item["hung_on"])
-                if cls is Body and ("flexible" in item or "flexible" in (tmpl or {})):
+                if "flexible" in item or "flexible" in (tmpl or {}):
                     vals["flexible"] = self.read_flexible(item.get("flexible", (tmpl or {}).get("flexible")),
                                                           f"{key}.flexible" if "flexible" in item
                                                           else f"templates.{tname}.flexible")
@@ -547,11 +547,11 @@ class _Reader:
                     self.fail(f"{key}.coordinates.{pattern}", "expected a list of coordinate names")
                 for b in matched:
                     allowed = ("pitch",) if getattr(bodies[b], "hung_on", "") else COORDINATES
-                    if getattr(bodies[b], "flexible", None):
-                        allowed = allowed + ("modes",)
                     if isinstance(bodies[b], Wheelset):
                         rigid = {**bodies[b].contact, **override}["normal"] == "rigid"
                         allowed = (("x", "y", "yaw") if rigid else WHEELSET_COORDINATES) + ("spin",)
+                    if getattr(bodies[b], "flexible", None):
+                        allowed = allowed + ("modes",)
                     for n in names:
                         if n not in allowed:
                             hint = " (z and roll need contact.normal = 'elastic')" if n in ("z", "roll") else ""

@@ -427,3 +427,176 @@ def test_fem_script_writes_the_brake_parts(tmp_path):
     for name in ("brake_disc", "brake_caliper", "brake_hanger"):
         assert modal.read(tmp_path / f"{name}.npz").n_modes > 0
     assert run.stdout.count("\n") == 3
+
+
+# -- parts clamped to a rigid body ("attached" modes): brake hangers on a frame, discs on an axle ---
+
+def test_hanger_on_frame_bends_like_a_cantilever():
+    """The hanger builder's plate clamped at its top (scikit-fem, triquadratic), made slender
+    (0.03 m thick, 0.28 m long, 7 elements) so that beam theory holds: its first mode bends it
+    through its thickness, between the Euler-Bernoulli cantilever's 1.8751^2 / (2 pi L^2)
+    sqrt(E I / rho A) (Blevins 1979, table 8-1) = 287.7 Hz and the same with the plate modulus
+    E / (1 - nu^2) (a plate wide against its thickness, fully stiffened) = 299.7 Hz.  The
+    stocky hanger of trailer_flexbrake (0.0525 x 0.16 m) weighs 0.16 x 0.0525 x 0.16 m x
+    7800 kg/m^3 = 10.483 kg (seed 001 Table 1: 10.5 kg); its clamped modes couple with the rigid
+    motion (S_t of order sqrt(m M_kk))."""
+    E, nu, rho = fem.CAST_IRON
+    L, t = 0.28, 0.03
+    slender = fem.hanger_on_frame(thickness=t, length=L, elements=7)
+    beam = 1.875104**2 / (2 * np.pi * L**2) * np.sqrt(E * t**2 / 12 / rho)
+    assert beam == pytest.approx(287.7, abs=0.1)
+    assert beam < slender.frequencies()[0] < beam / np.sqrt(1 - nu**2)
+    h = fem.hanger_on_frame()
+    assert h.mass == pytest.approx(0.16 * 0.0525 * 0.16 * 7800, rel=1e-9)
+    assert h.kind == "attached" and modal.coupling(h) > 0.5
+    assert h.node_names == ["top", "left", "right"]
+
+
+def _torsion_frequency(inner, outer, material):
+    """The first in-plane torsional frequency (Hz) of an annulus clamped at its bore and free at
+    its rim: u_theta = A J1(kr) + B Y1(kr), u(inner) = 0 and tau_r theta ~ -k (A J2 + B Y2) = 0
+    at the rim, k = omega / c_s, c_s = sqrt(G / rho) (an exact solution of 3-D elasticity: the
+    faces carry no traction)."""
+    from scipy.optimize import brentq
+    from scipy.special import jv, yv
+
+    E, nu, rho = material
+    cs = np.sqrt(E / (2 * (1 + nu)) / rho)
+    det = lambda k: jv(1, k * inner) * yv(2, k * outer) - yv(1, k * inner) * jv(2, k * outer)  # noqa: E731
+    ks = np.linspace(1.0, 60.0, 2000)
+    v = det(ks)
+    i = int(np.nonzero(np.sign(v[:-1]) != np.sign(v[1:]))[0][0])
+    return brentq(det, ks[i], ks[i + 1]) * cs / (2 * np.pi)
+
+
+def test_disc_on_axle_keeps_its_axisymmetric_modes():
+    """The brake disc clamped at its bore, zero-nodal-diameter modes only: the umbrella mode moves
+    along the axle (S_t along y only) and the torsion mode turns about it (S_r along y only), to
+    1e-9 of their size; the torsion mode is the annulus's analytic one (2701.5 Hz for seed 001's
+    65Mn, r 0.132-0.30 m) to 1 %, from above (Rayleigh-Ritz; 24 straight-sided sectors)."""
+    d = fem.disc_on_axle()
+    assert d.axis == "y" and d.n_modes == 2
+    for S in (d.S_t, d.S_r):
+        assert np.abs(S[[0, 2]]).max() < 1e-9 * np.abs(S).max()
+    umbrella, torsion = np.argmax(np.abs(d.S_t[1])), np.argmax(np.abs(d.S_r[1]))
+    assert (umbrella, torsion) == (0, 1)
+    analytic = _torsion_frequency(0.132, 0.3, fem.STEEL_65MN)
+    assert analytic == pytest.approx(2701.5, abs=0.1)
+    f = d.frequencies()
+    assert f[1] == pytest.approx(analytic, rel=0.01) and f[1] > analytic
+
+
+WSDISC = '''[vehicle]
+name = "wsdisc"
+ground = "track"
+
+[parameters]
+speed = "50 m/s"
+
+[wheelsets.wheelset1]
+mass = "1500 kg"
+inertia = ["800 kg m^2", "100 kg m^2", "800 kg m^2"]
+position = ["0 m", "0 m", "0.46 m"]
+rolling_radius = "0.46 m"
+contact_half_distance = "0.7465 m"
+conicity = 0.05
+axle_load = "140 kN"
+f11 = "10 MN"
+f22 = "10 MN"
+flexible = { file = "disc.npz" }
+
+[[disc_brakes]]
+wheelset = "wheelset1"
+caliper_on = "track"
+placement = "behind"
+lateral = ["0.0333 m", "-0.0333 m"]
+friction_radius = "0.25 m"
+caliper_force = "10 kN"
+lever_ratio = 1
+friction = 0.35
+faces = 1
+
+[variants.modes_only]
+coordinates = { wheelset1 = ["modes"] }
+
+[variants.spinning]
+coordinates = { wheelset1 = ["spin", "modes"] }
+'''
+
+
+@pytest.fixture(scope="module")
+def wsdisc(tmp_path_factory):
+    """A wheelset carrying one brake disc (fem.disc_on_axle, undamped) with a disc brake rubbing
+    it behind the axle on both faces."""
+    folder = tmp_path_factory.mktemp("wsdisc")
+    modal.write(folder / "disc.npz", fem.placed([(fem.disc_on_axle(), (0.0, 0.0, 0.0), "")], "one disc"))
+    (folder / "wsdisc.toml").write_text(WSDISC)
+    return folder
+
+
+def test_pad_friction_on_a_disc_twists_it(wsdisc):
+    """The pads' friction, mu F = 3.5 kN per face, acts on the disc's interface nodes (the face
+    vertices at the friction radius behind the axle) and enters its modal equations through
+    Kane's method: with the wheelset's rigid motion held, eta = K_ee^-1 sum Phi_pad^T F, to 1e-9;
+    only the torsion mode takes it (the umbrella mode has no tangential motion at the faces)."""
+    from solvers.equilibrium import linear_equilibrium
+
+    m = load_model(str(wsdisc / "wsdisc.toml"))
+    d = modal.read(wsdisc / "disc.npz")
+    eta = np.array([linear_equilibrium(m, m.p(gravity=0.0)).displacements[f"wheelset1.mode{k}"] for k in (1, 2)])
+    F = np.array([0.0, 0.0, -0.35 * 10e3])  # behind the axle the disc's surface moves up: friction down
+    expected = np.linalg.solve(d.modal_stiffness, sum(d.shapes[i].T @ F for i in range(2)))
+    assert abs(expected[1]) > 0 and abs(expected[0]) < 1e-12 * abs(expected[1])
+    assert eta == pytest.approx(expected, rel=1e-9, abs=1e-12 * abs(expected[1]))
+
+
+def test_spinning_disc_keeps_energy_and_angular_momentum(wsdisc):
+    """The wheelset spinning free (no creep force, f11 = 0; no brake force) at 100 rad/s with its
+    disc twisted:
+    the torsion mode swaps energy with the spin through S_r, so the spin rate oscillates, while
+    T + V (1/2 u^T M u + 1/2 eta^T K_ee eta) and the angular momentum about the axle,
+    I_yy Omega + S_r,y . eta', stay constant (to 1e-4 and 1e-6 of the energy and momentum
+    exchanged, 0.02 s of CVODES at rtol 1e-10): the spin enters the modes' equations with the sign
+    that conserves
+    both."""
+    from solvers.simulate import Simulator
+
+    m = load_model(str(wsdisc / "wsdisc.toml"), "spinning")
+    d = modal.read(wsdisc / "disc.npz")
+    p = m.p(wheelset1__f11=0.0, disc1__caliper_force=0.0, gravity=0.0)
+    assert m.dof_names == ["wheelset1.mode1", "wheelset1.mode2"] and m.speed_names == ["wheelset1.spin"]
+    n = m.nq + m.nu  # states: eta, eta', spin rate (then the route position)
+    x0 = np.zeros(n)
+    x0[1] = 2e-5  # torsion
+    x0[m.nq + 2] = 100.0  # the spin rate
+    res = Simulator(m, rtol=1e-10, atol=1e-14, dt_out=1e-5, chunk=2000).run(0.02, x0=x0, p=p, progress=False)
+    assert res.status == "success"
+    Mf = m.functions["mass"]
+    energy, momentum, spin = [], [], []
+    for x in res.states[:, :n]:
+        q, u = x[:m.nq], x[m.nq:]
+        M = np.array(Mf(q, p, m.r()))
+        energy.append(0.5 * u @ M @ u + 0.5 * q @ d.modal_stiffness @ q)
+        momentum.append(float(M[2] @ u))  # the spin's generalised momentum: I_yy Omega + S_r,y . eta'
+        spin.append(u[2])
+    energy, momentum, spin = map(np.array, (energy, momentum, spin))
+    assert np.ptp(spin) > 1e-4  # rad/s: the twist does move the spin
+    kinetic_swing = np.ptp([0.5 * d.modal_stiffness[1, 1] * q**2 for q in res.states[:, 1]])
+    # a coupling of the wrong sign or size would move T + V by the order of the energy swapped;
+    # CVODES's rtol on the 100 rad/s spin alone allows I_yy Omega dOmega = 1e-4 J, 2e-3 of it
+    assert np.ptp(energy) < 1e-4 * kinetic_swing
+    assert np.ptp(momentum) < 1e-6 * d.S_r[1, 1] * np.abs(res.states[:, 3]).max()
+    assert np.array(Mf(np.zeros(2), p, m.r()))[2, 1] == pytest.approx(d.S_r[1, 1], rel=1e-12)  # the coupling
+
+
+def test_a_wheelset_refuses_modes_that_are_not_axisymmetric(wsdisc, tmp_path):
+    """A wheelset spins, so a mode with nodal diameters is no fixed shape in its axle frame: a
+    wheelset whose modal file is not kind 'attached' with axis 'y' (here the hanger's clamped
+    modes, and the free-free Craig-Bampton disc) is refused with one line naming the key."""
+    for name, body in (("hanger", fem.hanger_on_frame()), ("free_disc", fem.brake_disc())):
+        modal.write(tmp_path / "disc.npz", body)
+        (tmp_path / "wsdisc.toml").write_text((wsdisc / "wsdisc.toml").read_text())
+        with pytest.raises(specmod.SpecError) as err:
+            store.derive_and_compile(specmod.load(str(tmp_path / "wsdisc.toml")), "modes_only", tmp_path / name)
+        assert "wheelsets.wheelset1.flexible.file" in str(err.value) and "a wheelset spins" in str(err.value)
+        assert "\n" not in str(err.value)

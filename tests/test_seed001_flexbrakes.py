@@ -1,4 +1,4 @@
-"""Seed 001's curve braking with flexible versus rigid calipers (solvers/studies/seed001_flexbrakes.py):
+"""Seed 001's curve braking with flexible versus rigid brake parts (solvers/studies/seed001_flexbrakes.py):
 the spec's derived values, the rigid limit, and what the flexibility changes, with the numbers
 measured.  [Seed001] section 2.1 builds the flexible brake parts but prints no flexible-rigid
 comparison: the bounds asserted follow from the frequencies (module docstring)."""
@@ -89,7 +89,8 @@ def test_a_caliper_list_must_match_the_discs(tmp_path):
     text = (specmod.VEHICLE_DIR / "trailer_flexbrake.toml").read_text()
     old = 'caliper_on = ["caliper1_1", "caliper1_1", "caliper1_2", "caliper1_2", "caliper1_3", "caliper1_3"]'
     assert old in text
-    (tmp_path / "trailer_flexbrake_caliper.npz").write_bytes(fb.CALIPER_FILE.read_bytes())
+    for part in (fb.CALIPER_FILE, fb.HANGER_FILE, fb.DISC_FILE):
+        (tmp_path / part.name).write_bytes(part.read_bytes())
     for new, reason in ((old.replace(', "caliper1_3"]', "]"), "5 caliper bodies for 6 discs"),
                         (old.replace('"caliper1_1", "caliper1_1"', '"caliper1_1", "bogie9"'), "'bogie9' is not another body")):
         path = tmp_path / "bad.toml"
@@ -109,8 +110,8 @@ def test_rigid_limit_and_statics(comparison):
     """Rigid calipers on their joints give the built-in trailer's braked steady wheel loads: on
     straight track to 0.33 N (measured) of 64 kN; on the R 7000 m / 40 mm circle to 2.55 N
     (measured), the frame's 5.66 kg m of first moment the spec neglects in height times the
-    1.09 m/s^2 in the track plane (BOUNDS in the module); the flexible calipers' static deflection
-    changes no wheel load (0.005 N measured).  The mounts carry the pads' friction, mu x clamp
+    1.09 m/s^2 in the track plane (BOUNDS in the module); the flexible parts' static deflection
+    changes no wheel load (0.080 N measured).  The mounts carry the pads' friction, mu x clamp
     on two faces, 0.35 x 2 x 10 kN = 7 kN (seed 001 Table 1, Eq. 6) up on each caliper, less
     its weight 13.4784 kg x 9.81 m/s^2 (statics), to 1e-4: the joint forces are components in the
     frame's axes, pitched by the braking some 7 mrad (1 - cos = 3e-5; measured 0.19 N of 6868 N);
@@ -128,37 +129,57 @@ def test_rigid_limit_and_statics(comparison):
 
 def test_the_excitation_and_the_modes(comparison):
     """Seed 001 Fig. 9b's 33.6 Hz wheel rotation is V/(2 pi r0) of the model (350 km/h, r0 0.46 m:
-    33.63 Hz); the calipers' elastic modes start more than ten times higher (387 Hz free-free).
-    On their mountings the calipers' lowest modes are their rigid motions on the joints, about
-    148 Hz in both variants (measured: 147.7 and 149.8 Hz flexible, 148.0 and 159.1 Hz rigid)."""
+    33.63 Hz); the brake parts' elastic modes start more than ten times higher: caliper 387 Hz
+    free-free, hanger 1486 Hz clamped, disc 1730 Hz clamped at its bore (the modal files, built by
+    modelgen.fem).  On its mounting a caliper's lowest modes are its rigid motions on the joints:
+    148.0 and 159.1 Hz on the rigid frame, 144.7 and 144.9 Hz with its caliper's and hanger's
+    modes (measured: the hanger's compliance in series with the joints)."""
     found = fb.evaluate(comparison)
     assert found["wheel_rotation_frequency"].ours == pytest.approx(33.6, abs=0.05)
     f = found["caliper_modes_far_above_excitation"]
     assert f.holds, f
     assert f.ours["lowest_elastic_hz"] == pytest.approx(387.0, abs=0.5)
-    assert min(f.ours["mounted_hz"]) == pytest.approx(147.7, abs=0.5)
+    assert f.ours["parts_hz"]["hanger"] == pytest.approx(1486.1, abs=0.5)
+    assert f.ours["parts_hz"]["disc"] == pytest.approx(1729.7, abs=0.5)
+    assert min(f.ours["mounted_rigid_hz"]) == pytest.approx(148.0, abs=0.5)
+    assert min(f.ours["mounted_hz"]) == pytest.approx(144.7, abs=0.5)
 
 
 def test_flexibility_changes_little(comparison):
-    """With flexible calipers the pad forces are the same (floating caliper: Eqs. 6-7 at rest),
-    the force the calipers pass to the frame, the frame's lateral acceleration RMS and the
-    largest wheel-load reduction change by less than the bounds of the module (1 %, 1 %, 0.001)."""
+    """With flexible brake parts the pad forces are the same (floating caliper: Eqs. 6-7 at rest),
+    the mean force the calipers pass to the frame, the frame's lateral acceleration RMS and the
+    largest wheel-load reduction change by less than the bounds of the module (0.1 %, 1 %, 0.001)."""
     found = fb.evaluate(comparison)
     for name in ("pad_forces_unchanged", "mount_forces_change_little", "frame_lateral_vibration_changes_little",
                  "wheel_load_reduction_changes_little"):
         assert found[name].holds, found[name]
+    # measured: the mean mount force changes by 2e-5, the frame's lateral RMS by 0.055 %, the
+    # reduction by 1e-6
+    assert found["frame_lateral_vibration_changes_little"].ours["change"] == pytest.approx(5.5e-4, abs=1e-4)
     # the brake application does load the mounts: their mean over the run is the braked steady
     # value to 0.3 % (the frame's pitching after the application accelerates the calipers), and
-    # the step rings the calipers' mounting modes: the fluctuation's spectrum peaks at 150 Hz
-    # (147.7 and 149.8 Hz, the caliper on its joints), the max overshoots the mean by 73 %
-    # at one instant the two differ more, as their ringing drifts out of phase: 180 N measured
-    # (2.6 % of the mean force), decaying with the ringing
-    assert comparison.mount_difference() == pytest.approx(180.0, rel=0.1)
+    # the step rings the calipers' mounting modes: the fluctuation's spectrum peaks at 145 Hz
+    # (144.7 Hz, the caliper on its joints and hanger), the max overshoots the mean by 75 %
     for cal in fb.CALIPERS:
         run = comparison.measured[fb.FLEXIBLE][f"mount.{cal}.Fz"]
         assert run["mean"] == pytest.approx(comparison.steady[fb.FLEXIBLE]["mount_Fz"][cal], rel=3e-3)
-        assert run["peak_hz"] == pytest.approx(150.0, abs=8.0)
-        assert run["max"] / abs(run["mean"]) == pytest.approx(1.73, abs=0.05)
+        assert run["peak_hz"] == pytest.approx(145.0, abs=2.6)  # the spectrum's 5 Hz bins
+        assert run["max"] / abs(run["mean"]) == pytest.approx(1.747, abs=0.01)
+
+
+def test_the_hangers_soften_the_caliper_mounting(comparison):
+    """Where the flexibility shows: the hangers' compliance, in series with the caliper's joints,
+    lowers its mounting mode from 148.0 to 144.7 Hz (eigenvalues, the frame held), the ringing's
+    spectrum peak moves from the 150 Hz bin to the 145 Hz one, its peak grows by 1.05 % and the RMS
+    of its fluctuation by 5.3 % (measured); at one instant the two runs differ by 1.87 kN (27 % of
+    the mean force), as their ringing at the two frequencies drifts out of phase."""
+    f = fb.evaluate(comparison)["hangers_soften_the_mounting"]
+    assert f.holds, f
+    assert f.ours["peak_hz"] == {fb.FLEXIBLE: pytest.approx(145.0, abs=1e-6), fb.RIGID: pytest.approx(150.0, abs=1e-6)}
+    for cal in fb.CALIPERS:
+        assert f.ours["max_change"][cal] == pytest.approx(0.0105, abs=0.001)
+        assert f.ours["rms_change"][cal] == pytest.approx(0.053, abs=0.005)
+    assert comparison.mount_difference() == pytest.approx(1866.0, rel=0.05)
 
 
 def check_seed001_flexbrakes(data: dict) -> None:
@@ -168,12 +189,44 @@ def check_seed001_flexbrakes(data: dict) -> None:
     assert all(v["holds"] for v in f.values()), {k: v for k, v in f.items() if not v["holds"]}
     # seed 001 Fig. 9b: 33.6 Hz wheel rotation; the caliper's first elastic mode 387 Hz (fem)
     assert abs(data["rotation_hz"] - 33.6) < 0.05 and abs(data["caliper_hz"][0] - 387.0) < 0.5
+    # the hanger clamped 1486 Hz, the disc at its bore 1730 Hz (fem); caliper1_2 mounted 148.0 -> 144.7 Hz
+    assert abs(data["parts_hz"]["hanger"] - 1486.1) < 0.5 and abs(data["parts_hz"]["disc"] - 1729.7) < 0.5
+    assert abs(min(data["mounted_rigid_hz"]) - 148.0) < 0.5 and abs(min(data["mounted_hz"]) - 144.7) < 0.5
     flex, rigid = data["measured"][fb.FLEXIBLE], data["measured"][fb.RIGID]
     # the pads: clamp 10 kN (seed 001 section 2.3, the top of 0-10 kN), friction 0.35 x 10 kN (Table 1, Eq. 6)
     assert flex["pad.normal"]["max"] == rigid["pad.normal"]["max"] == 10e3
     assert flex["pad.friction"]["max"] == pytest.approx(3500.0, rel=1e-12)
     for cal in fb.CALIPERS:
         a, b = flex[f"mount.{cal}.Fz"], rigid[f"mount.{cal}.Fz"]
-        assert abs(a["max"] / b["max"] - 1) < fb.BOUNDS["mount_change"]
+        assert abs(a["mean"] / b["mean"] - 1) < fb.BOUNDS["mount_change"]
+        assert abs(a["max"] / b["max"] - 1.0105) < 0.001  # the hangers' softer mounting (test above)
     assert abs(flex["frame.ay"]["rms"] / rigid["frame.ay"]["rms"] - 1) < fb.BOUNDS["frame_change"]
     assert abs(flex["reduction.max_20Hz"] - rigid["reduction.max_20Hz"]) < fb.BOUNDS["reduction_change"]
+
+
+def test_the_hanger_and_disc_files_are_the_fem_parts():
+    """The committed modal files of bogie1's hangers and wheelset1's discs are what
+    :func:`write_flexible_parts` builds (scikit-fem, seed 001 Table 3 materials): the same nodes
+    (the hangers' feet at the caliper file's mounting nodes, the discs' pad nodes at the spec's
+    disc brakes: friction radius 0.25 m behind the axle, 0.06 m from each disc's mid-plane),
+    frequencies and invariants; 2 % of critical damping in every mode; the discs' modes
+    axisymmetric (axis 'y')."""
+    for built, path in ((fb.build_hangers(), fb.HANGER_FILE), (fb.build_discs(), fb.DISC_FILE)):
+        stored = modal.read(path)
+        assert stored.kind == "attached" and stored.node_names == built.node_names
+        assert np.allclose(stored.nodes, built.nodes, atol=1e-12)
+        assert stored.frequencies() == pytest.approx(built.frequencies(), rel=1e-9)
+        assert np.allclose(stored.S_t, built.S_t, atol=1e-9) and np.allclose(stored.S_r, built.S_r, atol=1e-9)
+        omega = np.sqrt(np.diag(stored.modal_stiffness))  # mass-normalised modes
+        assert np.diag(stored.modal_damping) / (2 * omega) == pytest.approx(np.full(stored.n_modes, fb.CALIPER_DAMPING))
+    cal, hangers = modal.read(fb.CALIPER_FILE), modal.read(fb.HANGER_FILE)
+    frame = fb.frame_without_calipers(cal)
+    origin = np.array([frame["position"][0], 0.0, 0.6])  # bogie1's reference point in the spec
+    for name, centre in zip(fb.CALIPERS, frame["caliper_centres"]):
+        for node in ("top", "left", "right"):
+            foot = hangers.nodes[hangers.node_names.index(f"{name.replace('caliper', 'hanger')}_{node}")]
+            assert foot + origin == pytest.approx(centre + cal.nodes[cal.node_names.index(f"mount_{node}")], abs=1e-9)
+    discs = modal.read(fb.DISC_FILE)
+    assert discs.axis == "y"
+    assert discs.nodes[:, 1] == pytest.approx([0.48, 0.36, 0.06, -0.06, -0.36, -0.48], abs=1e-12)
+    assert discs.nodes[:, 0] == pytest.approx(np.full(6, -0.25)) and np.abs(discs.nodes[:, 2]).max() < 1e-12

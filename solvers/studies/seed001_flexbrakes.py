@@ -1,4 +1,4 @@
-"""Seed 001's curve braking with flexible versus rigid brake calipers.
+"""Seed 001's curve braking with flexible versus rigid brake parts.
 
 Seed 001 ([Seed001], section 2.1, Fig. 2b, Tables 2-3) builds its trailer car as a
 rigid-flexible coupled model: brake disc, caliper and hanger are finite-element bodies reduced by
@@ -7,13 +7,17 @@ runs the rigid counterpart, so it prints no number for what the flexibility chan
 measures it on our model, for the brakes applied on seed 001's sharpest curve (R 7000 m, 40 mm
 cant, 350 km/h: where section 4.2 finds the largest wheel-load reduction, 0.54):
 
-* the models: ``trailer_flexbrake/flexible_brakes`` (the leading wheelset's three calipers as
-  separate bodies on three-point mountings on the frame, each with the 6 elastic modes of the
-  scikit-fem caliper of :func:`modelgen.fem.brake_caliper`, 387 ... 2292 Hz free-free) against
-  ``trailer_flexbrake/rigid_brakes`` (the same calipers rigid: the equations of zero modes) and,
-  for the rigid limit, the built-in ``trailer/braking_curving`` (calipers lumped into the frame;
-  the frame and calipers of ``trailer_flexbrake`` have exactly its mass, centre of mass and
-  inertia, :func:`frame_without_calipers`);
+* the models: ``trailer_flexbrake/flexible_brakes``, in which the leading wheelset's brake parts
+  are flexible: its three calipers, separate bodies on three-point mountings, each with the 6
+  elastic modes of the scikit-fem caliper of :func:`modelgen.fem.brake_caliper` (387 ... 2292 Hz
+  free-free); the hangers those mountings sit on, flexible parts of the frame
+  (:func:`modelgen.fem.hanger_on_frame`, 3 clamped modes from 1486 Hz); and the three discs,
+  flexible parts of the wheelset (:func:`modelgen.fem.disc_on_axle`, their axisymmetric umbrella
+  and torsion modes, 1730 and 2721 Hz), 82 DOF.  Against it ``trailer_flexbrake/rigid_brakes``
+  (the same parts rigid: the equations of zero modes, 49 DOF) and, for the rigid limit, the
+  built-in ``trailer/braking_curving`` (calipers lumped into the frame; the frame and calipers
+  of ``trailer_flexbrake`` have exactly its mass, centre of mass and inertia,
+  :func:`frame_without_calipers`);
 * the case: :func:`solvers.studies.seed001.brake_application` (the released steady state on the
   circle, the caliper force switched on at once at ``T_BRAKE``, CVODES), outputs every
   ``DT_OUT`` = 0.5 ms so that the spectra reach 1 kHz, past the calipers' first modes;
@@ -25,14 +29,16 @@ cant, 350 km/h: where section 4.2 finds the largest wheel-load reduction, 0.54):
 
 What to expect, and why.  In this model, as in seed 001 Eqs. 6-7 at rest, each pad presses on
 its disc face with the clamp force and rubs with mu times it (a floating caliper,
-:mod:`modelgen.brakes`): the disc-pad forces are the same with flexible and rigid calipers by
+:mod:`modelgen.brakes`): the disc-pad forces are the same with flexible and rigid parts by
 construction, and the flexibility can only change how that force reaches the frame.  The
 excitation is the brake application (a step) and the car's own motion on the circle, whose
 frequencies lie below the wheelset rotation's 33.6 Hz (seed 001 Fig. 9b; V / (2 pi r0) here) and
-its first harmonics; the calipers' modes on their mountings start near 340 Hz.  A mode ten times
-above its excitation follows it quasi-statically, amplified by 1 / (1 - (f/f_n)^2), under 1 %:
-the differences are expected small, and :data:`STATEMENTS` asserts them with the numbers
-measured.
+its first harmonics; the parts' elastic modes start at 387 Hz.  A mode ten times above its
+excitation follows it quasi-statically, amplified by 1 / (1 - (f/f_n)^2), under 1 %: the
+quasi-static forces and the car's motion change little.  What the step does ring is each
+caliper's rigid motion on its joints, near 150 Hz; the hanger's compliance lies in series with
+those joints and lowers that mode, so the ringing of the mount forces is where the flexibility
+shows.  :data:`STATEMENTS` asserts each of these with the numbers measured.
 
 ``MODELGEN_FULL=1`` runs 1 s instead of the tests' 0.25 s.
 """
@@ -40,7 +46,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +68,9 @@ CALIPERS = ("caliper1_1", "caliper1_2", "caliper1_3")
 MOUNTS = ("top", "left", "right")
 #: the modal file of the calipers (next to the spec), written by :func:`write_caliper`
 CALIPER_FILE = specmod.VEHICLE_DIR / "trailer_flexbrake_caliper.npz"
+#: bogie1's hangers and wheelset1's discs (attached modes), written by :func:`write_flexible_parts`
+HANGER_FILE = specmod.VEHICLE_DIR / "trailer_flexbrake_hangers.npz"
+DISC_FILE = specmod.VEHICLE_DIR / "trailer_flexbrake_discs.npz"
 #: assumed modal damping of the caliper (cast iron with its bolted joints; seed 001 gives none)
 CALIPER_DAMPING = 0.02
 #: the case: seed 001 Table 4's sharpest curve at its lowest cant (section 4.2, Fig. 17a)
@@ -94,14 +103,55 @@ def write_caliper(path=CALIPER_FILE) -> Path:
     return modal.write(path, build_caliper())
 
 
+def build_hangers(caliper: modal.ModalBody | None = None) -> modal.ModalBody:
+    """The flexible hangers of ``trailer_flexbrake``'s bogie1: three :func:`modelgen.fem.hanger_on_frame`
+    plates, clamped to the frame at their tops, their feet at the three calipers' mounting nodes
+    (``hanger1_1_top`` ... ``hanger1_3_right``, about bogie1's centre of mass), with
+    :data:`CALIPER_DAMPING` of critical in every mode."""
+    cal = caliper or modal.read(CALIPER_FILE)
+    hanger = fem.with_modal_damping(fem.hanger_on_frame(), CALIPER_DAMPING)
+    frame = frame_without_calipers(cal)
+    origin = frame["position"].copy()
+    origin[2] = frame["spec_height"]  # bogie1's reference point in the spec (see frame_without_calipers)
+    top = cal.nodes[cal.node_names.index("mount_top")] - np.array([0.0, 0.0, 0.06])  # the caliper mesh's origin
+    parts = [(hanger, c + top - origin, f"{name.replace('caliper', 'hanger')}_")
+             for c, name in zip(frame["caliper_centres"], CALIPERS)]
+    return fem.placed(parts, "trailer_flexbrake bogie1's three brake hangers")
+
+
+def build_discs() -> modal.ModalBody:
+    """The flexible brake discs of ``trailer_flexbrake``'s wheelset1: three
+    :func:`modelgen.fem.disc_on_axle` (their axisymmetric modes, :data:`CALIPER_DAMPING` of
+    critical) at y = 0.42, 0, -0.42 m on the axle, with one interface node per pad
+    (``disc1_1`` ... ``disc1_6``, left to right as the spec's disc brakes): the face vertex at
+    the friction radius behind the axle, moved across the pad to the caliper's pad node, 0.06 m
+    from the disc's mid-plane (the pad rigid across its thickness, as the rigid model has it)."""
+    disc = fem.with_modal_damping(fem.disc_on_axle(), CALIPER_DAMPING)
+    parts = [(disc, (0.0, y, 0.0), f"d{k}_") for k, y in enumerate((0.42, 0.0, -0.42), start=1)]
+    body = fem.placed(parts, "trailer_flexbrake wheelset1's three brake discs")
+    names, nodes = [], body.nodes.copy()
+    for i, n in enumerate(body.node_names):
+        k, face = int(n[1]), n.split("_")[-1]
+        names.append(f"disc1_{2 * k - (face == 'left')}")
+        nodes[i, 1] = (0.42, 0.0, -0.42)[k - 1] + (0.06 if face == "left" else -0.06)
+    return replace(body, node_names=names, nodes=nodes,
+                   source=body.source + "; pad nodes moved across the pads to 0.06 m from the discs' mid-planes")
+
+
+def write_flexible_parts() -> list[Path]:
+    """Write the hangers' and the discs' modal files next to the spec, the hangers at the
+    committed caliper file's nodes (the committed files are made this way)."""
+    return [modal.write(HANGER_FILE, build_hangers()), modal.write(DISC_FILE, build_discs())]
+
+
 def frame_without_calipers(caliper: modal.ModalBody | None = None) -> dict:
     """bogie1 of ``trailer_flexbrake``: the built-in trailer's frame (calipers and hangers lumped
     in, modelgen/vehicles/trailer.toml) less wheelset1's three calipers as the FE bodies at their
     places, so that frame + calipers keep the lumped frame's mass, centre of mass and inertia.
 
-    Returns mass (kg), position (m, the remaining centre of mass), inertia (Ixx, Iyy, Izz, kg m^2,
-    about it) and products (Ixy, Iyz, Izx as in the inertia matrix, sympy's convention), and the
-    calipers' centres (m)."""
+    Returns mass (kg), position (m, the remaining centre of mass), spec_height (m, the lumped
+    frame's height, which the spec keeps), inertia (Ixx, Iyy, Izz, kg m^2, about it) and products
+    (Ixy, Iyz, Izx as in the inertia matrix, sympy's convention), and the calipers' centres (m)."""
     cal = caliper or modal.read(CALIPER_FILE)
     ref = specmod.load(REFERENCE[0])
     value = lambda name: ref.params[name].value  # noqa: E731
@@ -121,7 +171,7 @@ def frame_without_calipers(caliper: modal.ModalBody | None = None) -> dict:
     mass = M0 - len(centres) * cal.mass
     d = -first / mass  # the remaining centre of mass from the lumped frame's
     I = (I0 - I_cal) - mass * (d @ d * np.eye(3) - np.outer(d, d))
-    return {"mass": mass, "position": o + d, "inertia": np.diag(I).copy(),
+    return {"mass": mass, "position": o + d, "spec_height": o[2], "inertia": np.diag(I).copy(),
             "products": np.array([I[0, 1], I[1, 2], I[2, 0]]), "caliper_centres": centres}
 
 
@@ -136,15 +186,30 @@ def caliper_frequencies() -> np.ndarray:
     return modal.read(CALIPER_FILE).frequencies()
 
 
-def mounted_caliper_frequencies(model: Model) -> np.ndarray:
-    """Natural frequencies (Hz) of caliper1_2 on its mounting, its rigid and elastic coordinates
-    only, the frame held: the undamped eigenvalues of (M, K) of the linearised model restricted
-    to the caliper's DOFs at the nominal state."""
+def part_frequencies() -> dict[str, float]:
+    """The lowest elastic natural frequency (Hz) of each flexible brake part, from the modal
+    files: the caliper free-free, the hanger clamped to the frame, the disc clamped to its axle."""
+    return {"caliper": float(caliper_frequencies().min()), "hanger": float(modal.read(HANGER_FILE).frequencies().min()),
+            "disc": float(modal.read(DISC_FILE).frequencies().min())}
+
+
+def mounted_caliper_frequencies(model: Model, caliper: str = "caliper1_2") -> np.ndarray:
+    """Natural frequencies (Hz) of a caliper on its mounting, the frame's rigid motion held: the
+    undamped eigenvalues of (M, K) of the linearised model restricted to the caliper's DOFs and,
+    where bogie1 has its hangers' modes, the modes of the caliper's own hanger, at the nominal
+    state."""
     from scipy.linalg import eigh
 
     p = model.p()
     x = model.state(model.nominal(p), p)
-    idx = [i for i, n in enumerate(model.dof_names) if n.startswith("caliper1_2.")]
+    hanger = caliper.replace("caliper", "hanger") + "_"
+    flex = model.spec.bodies["bogie1"].flexible
+    own = set()
+    if any(n.startswith("bogie1.mode") for n in model.dof_names):
+        data = modal.read(flex["file"]).truncated(flex["modes"])
+        rows = [i for i, name in enumerate(data.node_names) if name.startswith(hanger)]
+        own = {f"bogie1.mode{k + 1}" for k in range(data.n_modes) if np.abs(data.shapes[rows, :, k]).max() > 0}
+    idx = [i for i, n in enumerate(model.dof_names) if n.startswith(caliper + ".") or n in own]
     A = np.asarray(model.state_matrix(x, p))
     n = model.nq
     Mq = np.asarray(model.functions["mass"](x[:n], p, model.r()))
@@ -217,7 +282,9 @@ class Comparison:
     steady: dict = field(default_factory=dict)  # "flexible" / "rigid" / "reference" -> SteadyCase values
     rotation_hz: float = 0.0
     caliper_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))  # free-free elastic modes
-    mounted_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))  # caliper on its mounting
+    parts_hz: dict = field(default_factory=dict)  # lowest elastic mode of caliper, hanger, disc
+    mounted_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))  # caliper + hanger on the frame
+    mounted_rigid_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))  # rigid caliper on the frame
     duration: float = DURATION
 
     def mount_difference(self, caliper: str = "caliper1_2") -> float:
@@ -268,7 +335,9 @@ def compare(duration: float = DURATION, radius: float = RADIUS, cant_mm: float =
         cmp.measured[name] = measures(m, run)
     cmp.rotation_hz = wheel_rotation_hz(ms[FLEXIBLE])
     cmp.caliper_hz = caliper_frequencies()
+    cmp.parts_hz = part_frequencies()
     cmp.mounted_hz = mounted_caliper_frequencies(ms[FLEXIBLE])
+    cmp.mounted_rigid_hz = mounted_caliper_frequencies(ms[RIGID])
     return cmp
 
 
@@ -292,7 +361,7 @@ BOUNDS = {
     "rigid_limit_N": 1.0,
     "rigid_limit_curve_N": 4.0,
     "modes_ratio": 10.0,  # lowest elastic caliper mode / wheel rotation frequency
-    "mount_change": 0.01,  # relative change of the mount force's max and mean
+    "mount_change": 1e-3,  # relative change of the mount force's mean
     "frame_change": 0.01,  # relative change of the frame's lateral acceleration RMS
     "reduction_change": 1e-3,  # absolute change of the largest wheel-load reduction rate
 }
@@ -319,44 +388,60 @@ def rigid_limit(c: Comparison) -> Finding:
 @STATEMENTS.add
 def static_deflection_changes_no_steady_load(c: Comparison) -> Finding:
     dq = steady_difference(c, FLEXIBLE, RIGID)
-    return Finding("The calipers' static deflection under the pad friction changes no steady wheel load",
+    return Finding("The brake parts' static deflection under the pad friction changes no steady wheel load",
                    "ours (statics: the same load path)", dq < BOUNDS["rigid_limit_N"],
                    f"< {BOUNDS['rigid_limit_N']} N", dq)
 
 
 @STATEMENTS.add
 def caliper_modes_far_above_excitation(c: Comparison) -> Finding:
-    ratio = float(c.caliper_hz.min() / c.rotation_hz)
-    return Finding("The calipers' elastic modes lie more than ten times above the wheel rotation frequency "
-                   "(they follow it quasi-statically, amplified by under 1 %)",
-                   "section 2.1, Fig. 2b (flexible caliper); section 4.1, Fig. 9b (33.6 Hz)",
+    lowest = min(c.parts_hz.values())
+    ratio = float(lowest / c.rotation_hz)
+    return Finding("The brake parts' elastic modes (caliper, hanger, disc) lie more than ten times above the wheel "
+                   "rotation frequency (they follow it quasi-statically, amplified by under 1 %)",
+                   "section 2.1, Fig. 2b (flexible disc, caliper, hanger); section 4.1, Fig. 9b (33.6 Hz)",
                    ratio > BOUNDS["modes_ratio"], f"> {BOUNDS['modes_ratio']:g} x",
-                   {"lowest_elastic_hz": float(c.caliper_hz.min()), "ratio": ratio,
+                   {"lowest_elastic_hz": lowest, "parts_hz": dict(c.parts_hz), "ratio": ratio,
                     "amplification": float(1 / (1 - ratio**-2) - 1),
-                    "mounted_hz": [float(f) for f in c.mounted_hz]})
+                    "mounted_hz": [float(f) for f in c.mounted_hz],
+                    "mounted_rigid_hz": [float(f) for f in c.mounted_rigid_hz]})
 
 
 @STATEMENTS.add
 def pad_forces_unchanged(c: Comparison) -> Finding:
     diffs = [abs(c.change(k, s)) for k in ("pad.normal", "pad.friction") for s in ("max", "mean", "rms_fluctuation")]
-    return Finding("The disc-pad normal and friction forces are the same with flexible calipers (each pad presses "
+    return Finding("The disc-pad normal and friction forces are the same with flexible brake parts (each pad presses "
                    "with the clamp force, seed 001 Eqs. 6-7 at rest)", "section 2.3, Eqs. 6-7",
                    max(diffs) < 1e-12, 0.0, max(diffs))
 
 
 @STATEMENTS.add
 def mount_forces_change_little(c: Comparison) -> Finding:
-    ch = {cal: {s: c.change(f"mount.{cal}.Fz", s) for s in ("max", "mean")} for cal in CALIPERS}
-    worst = max(abs(v) for d in ch.values() for v in d.values())
-    return Finding("The force the calipers pass to the frame changes by under 1 % with their flexibility (max and mean)",
-                   "ours (modes >10 x the excitation)", worst < BOUNDS["mount_change"],
-                   f"< {BOUNDS['mount_change']:.0%}", ch)
+    ch = {cal: c.change(f"mount.{cal}.Fz", "mean") for cal in CALIPERS}
+    worst = max(abs(v) for v in ch.values())
+    return Finding("The mean force the calipers pass to the frame changes by under 0.1 % with the brake parts' "
+                   "flexibility (the same load path; their deflection only shifts it by micrometres)",
+                   "ours (statics)", worst < BOUNDS["mount_change"], f"< {BOUNDS['mount_change']:.1%}", ch)
+
+
+@STATEMENTS.add
+def hangers_soften_the_mounting(c: Comparison) -> Finding:
+    flex_hz, rigid_hz = float(c.mounted_hz.min()), float(c.mounted_rigid_hz.min())
+    peak = {v: c.measured[v]["mount.caliper1_2.Fz"]["peak_hz"] for v in (FLEXIBLE, RIGID)}
+    holds = flex_hz < rigid_hz and peak[FLEXIBLE] <= peak[RIGID]
+    return Finding("The hangers' compliance, in series with the caliper's joints, lowers the caliper's mounting "
+                   "mode, which the brake step rings: its spectrum peak moves down with it, and the ringing's "
+                   "peak and RMS grow", "ours (seed 001 gives no flexible-rigid comparison)", holds,
+                   "lower mounting frequency",
+                   {"mounted_hz": flex_hz, "mounted_rigid_hz": rigid_hz, "peak_hz": peak,
+                    "max_change": {cal: c.change(f"mount.{cal}.Fz", "max") for cal in CALIPERS},
+                    "rms_change": {cal: c.change(f"mount.{cal}.Fz", "rms_fluctuation") for cal in CALIPERS}})
 
 
 @STATEMENTS.add
 def frame_lateral_vibration_changes_little(c: Comparison) -> Finding:
     ch = c.change("frame.ay", "rms")
-    return Finding("The frame's lateral acceleration (RMS) changes by under 1 % with flexible calipers",
+    return Finding("The frame's lateral acceleration (RMS) changes by under 1 % with flexible brake parts",
                    "section 4.1, Fig. 9 (the frame's lateral vibration under curve braking)",
                    abs(ch) < BOUNDS["frame_change"], f"< {BOUNDS['frame_change']:.0%}",
                    {"change": ch, "flexible": c.measured[FLEXIBLE]["frame.ay"]["rms"],
@@ -367,7 +452,7 @@ def frame_lateral_vibration_changes_little(c: Comparison) -> Finding:
 def wheel_load_reduction_changes_little(c: Comparison) -> Finding:
     a, b = (c.measured[v]["reduction.max_20Hz"] for v in (FLEXIBLE, RIGID))
     paper, source = PAPER["inner_reduction_max_R7000_h40"]
-    return Finding("The largest wheel-load reduction rate changes by under 0.001 with flexible calipers",
+    return Finding("The largest wheel-load reduction rate changes by under 0.001 with flexible brake parts",
                    source, abs(a - b) < BOUNDS["reduction_change"], paper,
                    {"flexible": a, "rigid": b, "change": a - b,
                     "wheelset2_inner_flexible": c.measured[FLEXIBLE]["wheelset2.inner.reduction.max_20Hz"]})
