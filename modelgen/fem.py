@@ -10,6 +10,10 @@ element assembly", JOSS 5(52) 2369), reduces them and returns a :class:`modelgen
   rigid-body modes (bounce, pitch) removed.  The analytic check is the free-free beam's
   beta_n L = 4.7300, 7.8532, 10.9956 (Blevins, Formulas for Natural Frequency and Mode Shape,
   1979, table 8-1).
+* :func:`disc_on_axle`, :func:`hanger_on_frame`: the disc and the hanger as parts clamped to a
+  rigid body (:func:`clamped_modes`: the disc at its bore, its axisymmetric modes only; the hanger
+  at its top), in triquadratic hexahedra; :func:`placed` puts several on one body (modal kind
+  ``"attached"``).
 * :func:`brake_disc`, :func:`brake_caliper`, :func:`brake_hanger`: seed 001's flexible brake
   parts (section 2.1, Fig. 2b, Table 3 materials) as 3-D linear-elastic solids (trilinear
   hexahedra), reduced by Craig-Bampton (Craig and Bampton 1968, "Coupling of substructures for
@@ -23,7 +27,6 @@ here is stated in each builder and chosen to match seed 001 Table 1's masses and
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sps
 from scipy.linalg import eigh
 from scipy.sparse.linalg import eigsh, splu
 
@@ -462,9 +465,10 @@ def brake_hanger(material=CAST_IRON, modes: int = 4) -> ModalBody:
 
 
 def main(argv=None) -> int:
-    """``python -m modelgen.fem FOLDER``: write seed 001's brake disc, caliper and hanger
-    (``brake_disc.npz``, ``brake_caliper.npz``, ``brake_hanger.npz``) into FOLDER and print each
-    part's mass and natural frequencies."""
+    """``python -m modelgen.fem FOLDER``: write seed 001's brake disc, caliper and hanger as free
+    bodies (``brake_disc.npz``, ``brake_caliper.npz``, ``brake_hanger.npz``) and as parts clamped
+    to their axle and frame (``disc_on_axle.npz``, ``hanger_on_frame.npz``, modes about the
+    mesh origin) into FOLDER and print each part's mass and natural frequencies."""
     import sys
     from pathlib import Path
 
@@ -476,7 +480,7 @@ def main(argv=None) -> int:
         return 2
     folder = Path(args[0])
     folder.mkdir(parents=True, exist_ok=True)
-    for build in (brake_disc, brake_caliper, brake_hanger):
+    for build in (brake_disc, brake_caliper, brake_hanger, disc_on_axle, hanger_on_frame):
         body = build()
         path = write(folder / f"{build.__name__}.npz", body)
         freqs = ", ".join(f"{f:.0f}" for f in body.frequencies())

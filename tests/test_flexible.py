@@ -421,12 +421,12 @@ coordinates = {{ caliper = ["modes"] }}
 
 
 def test_fem_script_writes_the_brake_parts(tmp_path):
-    """``python -m modelgen.fem FOLDER`` writes the three brake parts, readable by the reader."""
+    """``python -m modelgen.fem FOLDER`` writes the five brake parts, readable by the reader."""
     run = subprocess.run([sys.executable, "-m", "modelgen.fem", str(tmp_path)], cwd=REPO, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
-    for name in ("brake_disc", "brake_caliper", "brake_hanger"):
+    for name in ("brake_disc", "brake_caliper", "brake_hanger", "disc_on_axle", "hanger_on_frame"):
         assert modal.read(tmp_path / f"{name}.npz").n_modes > 0
-    assert run.stdout.count("\n") == 3
+    assert run.stdout.count("\n") == 5
 
 
 # -- parts clamped to a rigid body ("attached" modes): brake hangers on a frame, discs on an axle ---
