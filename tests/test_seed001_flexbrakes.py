@@ -230,3 +230,65 @@ def test_the_hanger_and_disc_files_are_the_fem_parts():
     assert discs.axis == "y"
     assert discs.nodes[:, 1] == pytest.approx([0.48, 0.36, 0.06, -0.06, -0.36, -0.48], abs=1e-12)
     assert discs.nodes[:, 0] == pytest.approx(np.full(6, -0.25)) and np.abs(discs.nodes[:, 2]).max() < 1e-12
+
+
+def _parity(data, pairs, modes):
+    """+1 for a mode symmetric about the part's mid-plane y = 0 (u_x, u_z even, u_y odd across
+    the mirrored node pairs), -1 for an antisymmetric one, from the mode shapes."""
+    idx = {n: i for i, n in enumerate(data.node_names)}
+    out = []
+    for k in modes:
+        s = sum(data.shapes[idx[a], 0, k] * data.shapes[idx[b], 0, k] - data.shapes[idx[a], 1, k] * data.shapes[idx[b], 1, k]
+                + data.shapes[idx[a], 2, k] * data.shapes[idx[b], 2, k] for a, b in pairs)
+        out.append(1.0 if s > 0 else -1.0)
+    return out
+
+
+def test_mirror_symmetry_with_the_flexible_brake_parts():
+    """The car with its flexible calipers, hangers and discs is symmetric about its centre plane:
+    braked on straight track under a lateral load +10 kN and -10 kN on the car body, the wheel
+    loads, the mount forces and every modal coordinate are mirror images (to 1e-9): left wheel
+    under +F = right wheel under -F; caliper1_1 under +F = caliper1_3 under -F (its y, roll, yaw
+    and antisymmetric modes reversed, the parity of each mode read from its shapes), likewise the
+    hangers and discs; and the antisymmetric modes do take part."""
+    from solvers.equilibrium import newton_equilibrium
+    from solvers.studies import seed001 as s1
+    from modelgen.model import load_model
+
+    m = load_model(fb.VEHICLE, fb.FLEXIBLE)
+    p = s1.braking_p(m, True)
+    eq = {sign: newton_equilibrium(m, p, m.r({"carbody.Fy": sign * 10e3})) for sign in (1, -1)}
+    dp, dm = eq[1].displacements, eq[-1].displacements
+    yp, ym = eq[1].outputs, eq[-1].outputs
+    for ws in ("wheelset1", "wheelset2", "wheelset3", "wheelset4"):
+        assert yp[f"{ws}.left.Q"] == pytest.approx(ym[f"{ws}.right.Q"], rel=1e-9)
+    assert yp["wheelset1.left.Q"] - yp["wheelset1.right.Q"] > 1e3  # the load does shift the wheel loads
+    mirror = {"caliper1_1": "caliper1_3", "caliper1_2": "caliper1_2", "caliper1_3": "caliper1_1"}
+    for a, b in mirror.items():
+        for side, other in (("left", "right"), ("right", "left"), ("top", "top")):
+            assert yp[f"{a}_mount_{side}.Fy"] == pytest.approx(-ym[f"{b}_mount_{other}.Fy"], rel=1e-9, abs=1e-6)
+            for c in ("Fx", "Fz"):
+                assert yp[f"{a}_mount_{side}.{c}"] == pytest.approx(ym[f"{b}_mount_{other}.{c}"], rel=1e-9, abs=1e-6)
+        for c, flip in (("x", 1), ("y", -1), ("z", 1), ("roll", -1), ("pitch", 1), ("yaw", -1)):
+            assert dp[f"{a}.{c}"] == pytest.approx(flip * dm[f"{b}.{c}"], rel=1e-9, abs=1e-15)
+    cal = modal.read(fb.CALIPER_FILE)
+    par = _parity(cal, [("pad_left", "pad_right"), ("mount_left", "mount_right"), ("mount_top", "mount_top")], range(6))
+    assert -1.0 in par and 1.0 in par
+    for a, b in mirror.items():
+        for k in range(6):
+            assert dp[f"{a}.mode{k + 1}"] == pytest.approx(par[k] * dm[f"{b}.mode{k + 1}"], rel=1e-9, abs=1e-18)
+    hangers = modal.read(fb.HANGER_FILE)
+    hpar = _parity(hangers, [("hanger1_1_left", "hanger1_1_right"), ("hanger1_1_top", "hanger1_1_top")], range(3))
+    discs = modal.read(fb.DISC_FILE)
+    dpar = _parity(discs, [("disc1_1", "disc1_2")], range(2))
+    for start, other in ((0, 6), (3, 3), (6, 0)):  # hanger1_1 <-> hanger1_3, hanger1_2 itself
+        for k in range(3):
+            assert dp[f"bogie1.mode{start + k + 1}"] == pytest.approx(hpar[k] * dm[f"bogie1.mode{other + k + 1}"],
+                                                                     rel=1e-9, abs=1e-18)
+    for start, other in ((0, 4), (2, 2), (4, 0)):  # disc 1 <-> disc 3, the middle disc itself
+        for k in range(2):
+            assert dp[f"wheelset1.mode{start + k + 1}"] == pytest.approx(dpar[k] * dm[f"wheelset1.mode{other + k + 1}"],
+                                                                        rel=1e-9, abs=1e-18)
+    odd = [dp[f"caliper1_1.mode{k + 1}"] for k in range(6) if par[k] < 0] + \
+        [dp[f"bogie1.mode{k + 1}"] for k in range(3) if hpar[k] < 0]
+    assert max(abs(v) for v in odd) > 1e-9
