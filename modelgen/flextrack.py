@@ -303,6 +303,38 @@ class FlexibleTrack:
         f0 = np.array(f0)
         return np.diag(np.array(m).ravel()), -(np.array(Cu) - f0), -(np.array(Kq) - f0)
 
+    def translated(self, q, ds: float, spacing: float) -> np.ndarray:
+        """The track's coordinates (or speeds) ``q`` (its DOFs in :attr:`dof_names` order) with
+        the deformation carried ds (m) along the ring: w_new(x) = w(x - ds).  Exact for the rail
+        waves (each cos/sin pair turns by k 2 pi ds / L); the sleepers' and ballast masses'
+        values are interpolated linearly round the ring at x - ds (exact for whole bays).  A start
+        for the equilibrium of a vehicle that has moved on by ds, whose rails' deflection would
+        else stay behind it."""
+        q = np.array(q, float)
+        out = q.copy()
+        L = self.bays * spacing
+        th = 2 * np.pi * np.arange(1, self.waves + 1) * ds / L
+        c, s = np.cos(th), np.sin(th)
+        nr, w = self.n_rail, self.waves
+        starts = [0, nr] + ([self.n_vertical + k * nr for k in range(4)] if self.lateral else [])
+        for o in starts:  # a0, a1..aK (cos), b1..bK (sin)
+            a, b = q[o + 1:o + 1 + w], q[o + 1 + w:o + 1 + 2 * w]
+            out[o + 1:o + 1 + w] = a * c - b * s
+            out[o + 1 + w:o + 1 + 2 * w] = a * s + b * c
+        n = self.bays
+        whole, frac = divmod(ds / spacing, 1.0)
+        whole = int(whole)
+
+        def carry(block):  # block (bays, k): values at x_j - ds, linear between the sleepers
+            return (1.0 - frac) * np.roll(block, whole, axis=0) + frac * np.roll(block, whole + 1, axis=0)
+
+        for o, per in ((2 * nr, 2), (2 * nr + 2 * n, 2)):  # (z, roll) per sleeper, (left, right) per ballast
+            out[o:o + per * n] = carry(q[o:o + per * n].reshape(n, per)).ravel()
+        if self.lateral:
+            o = self.n_vertical + 4 * nr
+            out[o:o + n] = carry(q[o:o + n].reshape(n, 1)).ravel()
+        return out
+
     def point_shape(self, x: float, spacing: float, kind: str = "z") -> np.ndarray:
         """phi(x) of the left rail as a row over the track DOFs (the right rail's entries zero):
         the rail's displacement at x is this row times the track coordinates.  ``kind``: "z"
@@ -315,6 +347,17 @@ class FlexibleTrack:
             raise ValueError(f"a vertical track has no {kind} motion")
         row[start:start + self.n_rail] = np.array(ca.DM(phi)).ravel()
         return row
+
+
+def of_model(model) -> FlexibleTrack | None:
+    """The track block of a model whose variant runs on a flexible track (None on rigid rails),
+    as the derivation built it (its DOFs are the model's ``track.*`` ones)."""
+    track = model.spec.track_spec(model.variant)
+    if track is None:
+        return None
+    on = [(w.name, w.position[0]) for w in model.spec.wheelsets
+          if f"track.{w.name}.rail_left_z" in model.load_names]
+    return FlexibleTrack(track.bays, track.waves, on, track.lateral)
 
 
 def _roll(v, shift: int):

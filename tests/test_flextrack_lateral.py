@@ -459,3 +459,61 @@ def test_undamped_coupled_lateral_model_keeps_its_energy_balance(coupled, equili
           f"lateral moving-contact work {np.abs(work(power_y)).max():.3g} J, lateral track energy {np.ptp(Vt_lat):.3g} J")
     assert balance < 1e-3 * exchanged
     assert np.ptp(Vt_lat) > 50 * balance  # the lateral track takes part, and its energy is accounted for
+
+
+def test_translated_carries_the_track_deformation_along_the_ring():
+    """FlexibleTrack.translated(q, ds): the rails' displacement at x + ds afterwards is the one at
+    x before, exactly for every wave (vertical, lateral, torsion; the cos/sin pairs turn by
+    k 2 pi ds / L); the sleepers and ballast masses move by whole bays exactly (ds = 3 bays) and
+    in between are interpolated linearly (ds = 3.4 bays: 0.6 of sleeper j - 3 and 0.4 of
+    j - 4); a whole turn of the ring (L = bays x spacing) gives q back."""
+    track = FlexibleTrack(TRACK.bays, TRACK.waves, [], True)
+    ls = VALUES["track.sleeper.spacing"]
+    q = np.random.default_rng(3).standard_normal(track.n_dof)
+    names, n = track.dof_names, track.bays
+    for ds in (2.3, 3 * ls):
+        moved = track.translated(q, ds, ls)
+        for kind in ("z", "y", "roll"):
+            for x in (0.0, 0.37, 5.1, 17.9):
+                row_at, row_from = track.point_shape(x + ds, ls, kind), track.point_shape(x, ls, kind)
+                assert row_at @ moved == pytest.approx(row_from @ q, rel=1e-12, abs=1e-12)
+    whole = track.translated(q, 3 * ls, ls)
+    part = track.translated(q, 3.4 * ls, ls)
+    for j in range(n):
+        for dof in ("track.sleeper{}.z", "track.sleeper{}.roll", "track.sleeper{}.y", "track.ballast{}_left.z"):
+            assert whole[names.index(dof.format(j))] == pytest.approx(q[names.index(dof.format((j - 3) % n))], rel=1e-12)
+            assert part[names.index(dof.format(j))] == pytest.approx(
+                0.6 * q[names.index(dof.format((j - 3) % n))] + 0.4 * q[names.index(dof.format((j - 4) % n))], rel=1e-9)
+    assert track.translated(q, n * ls, ls) == pytest.approx(q, rel=1e-12, abs=1e-12)
+
+
+def test_quasi_static_curving_on_the_lateral_track():
+    """The lateral variant's equilibria along seed 003's R 300 m curve (70 m transitions, 120 mm
+    cant), by continuation in 10 m steps with the rails' deformation carried along
+    (solvers.quasistatic.along_route): every point converges, through the transition and in the
+    circle.  In the circle the laterally flexible rails let wheelset 1 sit 3.2 mm further out than
+    on the laterally rigid track (9.1 against 5.9 mm, measured), the outer rail head pushed out by
+    its flange force (lateral track stiffness ~15 kN/mm), and the load transfer to the outer wheel
+    is 3.2 kN smaller (outer/inner 143.5/105.3 against 146.7/102.1 kN, measured): the rail's lateral
+    flexibility changes the quasi-static wheel loads by 2.6 % of the static 124 kN.  Both keep the
+    sum of the wheel loads (the same static axle load to 0.5 %)."""
+    from solvers.quasistatic import along_route
+    from solvers.studies import seed003_track as st
+
+    route = st.seed_route()
+    s = np.array([40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 110.0, 120.0, 130.0, 140.0])
+    out = {}
+    for variant in ("curving_flextrack_lateral16", "curving_flextrack16"):
+        m = load_model("loco6", variant)
+        eqs = along_route(m, route, s, st.study_p(m))
+        assert all(e.method == "newton" for e in eqs.equilibria)
+        outer, inner = st._sides(route)
+        last = eqs.equilibria[-1]
+        out[variant] = (last.outputs[f"wheelset1.{outer}.Q"], last.outputs[f"wheelset1.{inner}.Q"],
+                        last.displacements["wheelset1.y"], last.outputs.get(f"wheelset1.{outer}.rail_y"))
+    (qo_l, qi_l, y_l, head), (qo_v, qi_v, y_v, _) = out["curving_flextrack_lateral16"], out["curving_flextrack16"]
+    assert (qo_l, qi_l) == (pytest.approx(143.5e3, abs=0.2e3), pytest.approx(105.3e3, abs=0.2e3))
+    assert (qo_v, qi_v) == (pytest.approx(146.7e3, abs=0.2e3), pytest.approx(102.1e3, abs=0.2e3))
+    assert abs(y_l) - abs(y_v) == pytest.approx(3.2e-3, abs=0.2e-3)
+    assert (qo_l + qi_l) == pytest.approx(qo_v + qi_v, rel=5e-3)
+    assert abs(head) > 1e-3  # the outer rail head moved by more than a millimetre

@@ -40,8 +40,7 @@ import numpy as np
 from modelgen.model import Model, load_model
 
 from .. import route as rt
-from ..equilibrium import EquilibriumError
-from ..quasistatic import RouteEquilibria, along_route, curve_equilibrium
+from ..quasistatic import along_route, curve_equilibrium
 from ..simulate import Simulator
 from .seed003 import ROUTE, SPEED, curve_sign, study_p, transitions
 
@@ -121,18 +120,7 @@ def quasi_static_loads(model: Model, route: rt.Route, s_values, p=None, z0=None)
     next; the first from ``z0`` if given, e.g. a neighbouring case's equilibrium there, else by
     the homotopy from straight track)."""
     p = study_p(model) if p is None else p
-    eqs = None
-    if z0 is not None:
-        try:
-            found, z = [], z0
-            for s in s_values:
-                found.append(curve_equilibrium(model, route, float(s), p, z0=z))
-                z = found[-1].q
-            eqs = RouteEquilibria(np.asarray(s_values, float), found)
-        except EquilibriumError:  # too far from the start: the homotopy instead
-            eqs = None
-    if eqs is None:
-        eqs = along_route(model, route, s_values, p)
+    eqs = along_route(model, route, s_values, p, z0=z0)
     out, inn = _sides(route)
     loads = WheelLoads(np.asarray(s_values, float), eqs.output(f"wheelset1.{out}.Q"), eqs.output(f"wheelset1.{inn}.Q"),
                        "quasi-static")
