@@ -293,6 +293,14 @@ def _flexible_body(name: str, body, file: str, position) -> str:
             f'flexible = {{ file = "{file}" }}')
 
 
+def _wheelset_table(r0: float, extra: str = "") -> str:
+    """A spec's ``[wheelsets.wheelset1]`` table: a 1500 kg wheelset at rolling radius r0 (m) on
+    given creep coefficients, with ``extra`` lines."""
+    return (f'[wheelsets.wheelset1]\nmass = "1500 kg"\ninertia = ["800 kg m^2", "100 kg m^2", "800 kg m^2"]\n'
+            f'position = ["0 m", "0 m", "{r0} m"]\nrolling_radius = "{r0} m"\ncontact_half_distance = "0.7465 m"\n'
+            f'conicity = 0.05\naxle_load = "140 kN"\nf11 = "10 MN"\nf22 = "10 MN"\n' + (extra + "\n" if extra else ""))
+
+
 def test_mirror_symmetry_with_a_flexible_disc(tmp_path):
     """The scikit-fem brake disc (symmetric about its mid-plane y = 0) as a flexible body held by
     3-D springs at its two pad nodes (a mirrored pair) and its hub: the equilibria under a lateral
@@ -383,16 +391,7 @@ speed = "50 m/s"
 
 {_flexible_body("caliper", cal, "caliper.npz", c)}
 
-[wheelsets.wheelset1]
-mass = "1500 kg"
-inertia = ["800 kg m^2", "100 kg m^2", "800 kg m^2"]
-position = ["0 m", "0 m", "{r0} m"]
-rolling_radius = "{r0} m"
-contact_half_distance = "0.7465 m"
-conicity = 0.05
-axle_load = "140 kN"
-f11 = "10 MN"
-f22 = "10 MN"
+{_wheelset_table(r0)}
 
 [[disc_brakes]]
 wheelset = "wheelset1"
@@ -493,17 +492,7 @@ ground = "track"
 [parameters]
 speed = "50 m/s"
 
-[wheelsets.wheelset1]
-mass = "1500 kg"
-inertia = ["800 kg m^2", "100 kg m^2", "800 kg m^2"]
-position = ["0 m", "0 m", "0.46 m"]
-rolling_radius = "0.46 m"
-contact_half_distance = "0.7465 m"
-conicity = 0.05
-axle_load = "140 kN"
-f11 = "10 MN"
-f22 = "10 MN"
-flexible = { file = "disc.npz" }
+''' + _wheelset_table(0.46, 'flexible = { file = "disc.npz" }') + '''
 
 [[disc_brakes]]
 wheelset = "wheelset1"
