@@ -355,7 +355,7 @@ def placed(parts, name: str = "") -> ModalBody:
     from scipy.linalg import block_diag
 
     nodes, names, shapes, St, Sr, Ms, Ks, Cs = [], [], [], [], [], [], [], []
-    total = sum(n_ for n_ in (p.n_modes for p, _, _ in parts))
+    total = sum(p.n_modes for p, _, _ in parts)
     start = 0
     mass, first = 0.0, np.zeros(3)
     for part, offset, prefix in parts:
