@@ -468,12 +468,18 @@ def _torsion_frequency(inner, outer, material):
     return brentq(det, ks[i], ks[i + 1]) * cs / (2 * np.pi)
 
 
-def test_disc_on_axle_keeps_its_axisymmetric_modes():
+@pytest.fixture(scope="module")
+def axle_disc():
+    """fem.disc_on_axle(), built once for the tests below (10 s)."""
+    return fem.disc_on_axle()
+
+
+def test_disc_on_axle_keeps_its_axisymmetric_modes(axle_disc):
     """The brake disc clamped at its bore, zero-nodal-diameter modes only: the umbrella mode moves
     along the axle (S_t along y only) and the torsion mode turns about it (S_r along y only), to
     1e-9 of their size; the torsion mode is the annulus's analytic one (2701.5 Hz for seed 001's
     65Mn, r 0.132-0.30 m) to 1 %, from above (Rayleigh-Ritz; 24 straight-sided sectors)."""
-    d = fem.disc_on_axle()
+    d = axle_disc
     assert d.axis == "y" and d.n_modes == 2
     for S in (d.S_t, d.S_r):
         assert np.abs(S[[0, 2]]).max() < 1e-9 * np.abs(S).max()
@@ -514,11 +520,11 @@ coordinates = { wheelset1 = ["spin", "modes"] }
 
 
 @pytest.fixture(scope="module")
-def wsdisc(tmp_path_factory):
+def wsdisc(tmp_path_factory, axle_disc):
     """A wheelset carrying one brake disc (fem.disc_on_axle, undamped) with a disc brake rubbing
     it behind the axle on both faces."""
     folder = tmp_path_factory.mktemp("wsdisc")
-    modal.write(folder / "disc.npz", fem.placed([(fem.disc_on_axle(), (0.0, 0.0, 0.0), "")], "one disc"))
+    modal.write(folder / "disc.npz", fem.placed([(axle_disc, (0.0, 0.0, 0.0), "")], "one disc"))
     (folder / "wsdisc.toml").write_text(WSDISC)
     return folder
 
