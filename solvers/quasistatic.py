@@ -116,9 +116,10 @@ def continued(model: Model, route: rt.Route, s_from: float, z_from, s_to: float,
 
 def along_route(model: Model, route: rt.Route, s_values, p=None, r=None, z0=None) -> RouteEquilibria:
     """Equilibria at each arc length, by continuation from one to the next (:func:`continued`:
-    on a flexible track with the rails' deformation carried along, halving a step Newton cannot
-    take).  The first from ``z0`` (an equilibrium's unknowns at that arc length) if given, else
-    by the homotopy from straight track, and so is any point the continuation cannot reach."""
+    on a laterally flexible track with the rails' deformation carried along, halving a step
+    Newton cannot take).  The first from ``z0`` (an equilibrium's unknowns at that arc length) if
+    given, else by the homotopy from straight track, and so is any point the continuation cannot
+    reach."""
     s_values = np.asarray(s_values, float)
     out, z = [], None
     for i, s in enumerate(s_values):
