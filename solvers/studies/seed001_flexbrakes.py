@@ -290,7 +290,7 @@ class Comparison:
     def mount_difference(self, caliper: str = "caliper1_2") -> float:
         """The largest difference at one instant (N) of a caliper's vertical mount force, flexible
         less rigid: the brake step rings the caliper on its joints at slightly different
-        frequencies in the two (147.7 and 148.0 Hz), so the ringing drifts out of phase."""
+        frequencies in the two (144.7 Hz with the hanger, 148.0 Hz rigid), so the ringing drifts out of phase."""
         a, b = (self.runs[v].result for v in (FLEXIBLE, RIGID))
         d = sum(np.asarray(a[f"{caliper}_mount_{n}.Fz"], float) - np.asarray(b[f"{caliper}_mount_{n}.Fz"], float)
                 for n in MOUNTS)
