@@ -127,6 +127,27 @@ def _elasticity(mesh, material, quadratic: bool = False):
     return basis, K.tocsc(), mass.assemble(basis).tocsc()
 
 
+def _rigid_motions(basis, M, about_centre: bool):
+    """(mass, centre, translations, rotations) of a solid: its mass and centre of mass from M,
+    and the rigid translations along x, y, z and rotations about them as (N, 3) DOF vectors, the
+    rotations about the centre of mass (``about_centre``) or the mesh origin.  Every DOF of the
+    Lagrange elements used here is the point value of one displacement component, so these
+    linear fields are exact on them."""
+    comp = np.zeros(basis.N, dtype=int)
+    for group in (basis.nodal_dofs, basis.edge_dofs, basis.facet_dofs, basis.interior_dofs):
+        assert group.shape[0] in (0, 3), "one DOF per component and entity (Hex1, Hex2)"
+        for c in range(group.shape[0]):
+            comp[group[c]] = c
+    rows = np.arange(basis.N)
+    trans = (comp[:, None] == np.arange(3)[None, :]).astype(float)
+    pos = basis.doflocs[comp, rows][:, None] * trans  # the field u = x
+    mass = float(trans[:, 0] @ (M @ trans[:, 0]))
+    centre = np.array([trans[:, a] @ (M @ pos[:, a]) for a in range(3)]) / mass  # int rho x dV / m
+    xyz = basis.doflocs.T - (centre if about_centre else 0.0)
+    rot = np.column_stack([np.cross(np.eye(3)[a], xyz)[rows, comp] for a in range(3)])  # a x x0
+    return mass, centre, trans, rot
+
+
 def craig_bampton(mesh, material, interface: dict[str, np.ndarray], modes: int, fixed_modes: int = 30,
                   source: str = "") -> ModalBody:
     """Craig-Bampton reduction of a solid with the mesh nodes nearest to ``interface`` (name ->
@@ -159,20 +180,8 @@ def craig_bampton(mesh, material, interface: dict[str, np.ndarray], modes: int, 
     elastic = order[6:6 + modes]  # the six lowest: rigid-body modes
     X = T @ V[:, elastic]
     X /= np.sqrt(np.einsum("ik,ik->k", X, M @ X))
-    # rigid motions about the centre of mass
-    ones = np.zeros((n, 3))
-    for a in range(3):
-        ones[dofs[a], a] = 1.0
-    mass = float(ones[:, 0] @ (M @ ones[:, 0]))
-    lumped = np.array(M.sum(axis=1)).ravel()[dofs[0]]  # row sums: the nodes' lumped masses
-    centre = (lumped[:, None] * pts).sum(axis=0) / lumped.sum()
+    mass, centre, ones, rot = _rigid_motions(basis, M, about_centre=True)
     rel = pts - centre
-    rot = np.zeros((n, 3))
-    for a in range(3):
-        axis = np.eye(3)[a]
-        disp = np.cross(axis[None, :], rel)  # a x x0
-        for c in range(3):
-            rot[dofs[c], a] = disp[:, c]
     J = rot.T @ (M @ rot)
     MX = M @ X
     shapes = np.stack([np.vstack([X[dofs[c, j]] for c in range(3)]) for j in node_ids])
@@ -314,20 +323,7 @@ def clamped_modes(mesh, material, clamped, interface: dict[str, np.ndarray], mod
     else:
         keep = list(range(modes))
     X, lam = X[:, keep], lam[keep]
-    # rigid translations and rotations about the mesh origin: the DOFs are point values of one
-    # displacement component each (Lagrange elements), so the linear fields are exact on them
-    comp = np.zeros(basis.N, dtype=int)
-    for group in (basis.nodal_dofs, basis.edge_dofs, basis.facet_dofs, basis.interior_dofs):
-        assert group.shape[0] in (0, 3), "one DOF per component and entity (Hex1, Hex2)"
-        for c in range(group.shape[0]):
-            comp[group[c]] = c
-    at = basis.doflocs[comp, np.arange(basis.N)]  # x_c at each DOF
-    trans = (comp[:, None] == np.arange(3)[None, :]).astype(float)
-    pos = at[:, None] * trans  # the field u = x
-    xyz = basis.doflocs.T  # (N, 3)
-    rot = np.column_stack([np.cross(np.eye(3)[a], xyz)[np.arange(basis.N), comp] for a in range(3)])
-    mass = float(trans[:, 0] @ (M @ trans[:, 0]))
-    centre = np.array([trans[:, a] @ (M @ pos[:, a]) for a in range(3)]) / mass  # int rho x dV / m
+    mass, centre, trans, rot = _rigid_motions(basis, M, about_centre=False)  # rotations about the origin
     J_origin = rot.T @ (M @ rot)
     J = (J_origin + J_origin.T) / 2 - mass * (np.dot(centre, centre) * np.eye(3) - np.outer(centre, centre))
     node_ids = [int(np.argmin(np.linalg.norm(verts.T - np.asarray(p)[None, :], axis=1))) for p in interface.values()]
