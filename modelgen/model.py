@@ -6,6 +6,8 @@ checked is the store's job, the preloads by static balance :mod:`modelgen.preloa
 """
 from __future__ import annotations
 
+import functools
+
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +40,14 @@ class Model:
 
     def __repr__(self):
         return f"<Model {self.spec.name}/{self.variant}: {self.nq} DOF, {len(self.param_names)} parameters>"
+
+    @functools.cached_property
+    def flexible_track(self):
+        """The track block (:class:`modelgen.flextrack.FlexibleTrack`) of a variant on a flexible
+        track, None on rigid rails: read from the track spec once per model."""
+        from .flextrack import of_model
+
+        return of_model(self)
 
     @property
     def structural_hash(self) -> str:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from modelgen.flextrack import POSITION_INPUT
 from modelgen.model import Model
 
 from . import route as rt
@@ -43,16 +44,14 @@ def curve_equilibrium(model: Model, route: rt.Route, s: float, p=None, r=None, z
     down to 1/16 of the ``steps`` stages.  On a laterally flexible track the vehicle stays at its
     place on the ring while the curve comes on (moving it along with the curve, as on the other
     tracks, fails there even in 64 stages: the rails' lateral deflection stays behind)."""
-    from modelgen import flextrack
-
     p = model.p() if p is None else np.asarray(p, float)
     base = model.r() if r is None else np.asarray(r, float)
     target = route.inputs(model, s, base)
     if z0 is not None:
         return newton_equilibrium(model, p, target, q0=z0)
-    block = flextrack.of_model(model)
+    block = model.flexible_track
     if block is not None and block.lateral:
-        i = model.load_names.index(flextrack.POSITION_INPUT)
+        i = model.load_names.index(POSITION_INPUT)
         base = base.copy()
         base[i] = target[i]
     eq, done, step = None, 0.0, 1.0 / steps
@@ -74,10 +73,8 @@ def carried(model: Model, z, ds: float, p=None) -> np.ndarray:
     rails' deformation carried ds (m) along with the vehicle (:meth:`modelgen.flextrack.FlexibleTrack.translated`);
     on rigid rails z itself.  Without it the wheels of a vehicle moved on by ds would start off
     the deflection bowls they left behind, millimetres from the rail heads' places."""
-    from modelgen import flextrack
-
     z = np.array(z, float)
-    block = flextrack.of_model(model)
+    block = model.flexible_track
     if block is None or ds == 0:
         return z
     idx = [model.static_names.index(n) for n in block.dof_names]
@@ -98,9 +95,7 @@ def continued(model: Model, route: rt.Route, s_from: float, z_from, s_to: float,
     Elsewhere it starts from the equilibrium itself with no halving (default 0): on the vertical
     track that needs fewer iterations than the carried start (measured on seed 003's curve: 8-15
     against 12-30), and a failure is for :func:`along_route` to start afresh."""
-    from modelgen import flextrack
-
-    block = flextrack.of_model(model)
+    block = model.flexible_track
     lateral = block is not None and block.lateral
     halvings = (3 if lateral else 0) if halvings is None else halvings
     start = carried(model, z_from, s_to - s_from, p) if lateral else np.array(z_from, float)
