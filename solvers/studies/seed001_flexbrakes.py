@@ -127,14 +127,14 @@ def build_discs() -> modal.ModalBody:
     the friction radius behind the axle, moved across the pad to the caliper's pad node, 0.06 m
     from the disc's mid-plane (the pad rigid across its thickness, as the rigid model has it)."""
     disc = fem.with_modal_damping(fem.disc_on_axle(), CALIPER_DAMPING)
-    parts = [(disc, (0.0, y, 0.0), f"d{k}_") for k, y in enumerate((0.42, 0.0, -0.42), start=1)]
-    body = fem.placed(parts, "trailer_flexbrake wheelset1's three brake discs")
-    names, nodes = [], body.nodes.copy()
-    for i, n in enumerate(body.node_names):
-        k, face = int(n[1]), n.split("_")[-1]
-        names.append(f"disc1_{2 * k - (face == 'left')}")
-        nodes[i, 1] = (0.42, 0.0, -0.42)[k - 1] + (0.06 if face == "left" else -0.06)
-    return replace(body, node_names=names, nodes=nodes,
+    centres = (0.42, 0.0, -0.42)
+    body = fem.placed([(disc, (0.0, y, 0.0), f"d{k}_") for k, y in enumerate(centres, start=1)],
+                      "trailer_flexbrake wheelset1's three brake discs")
+    # each disc's left then right face: the spec's disc1_1 ... disc1_6, left to right
+    mid = np.repeat(centres, len(disc.node_names))
+    nodes = body.nodes.copy()
+    nodes[:, 1] = mid + 0.06 * np.sign(body.nodes[:, 1] - mid)
+    return replace(body, node_names=[f"disc1_{i}" for i in range(1, len(nodes) + 1)], nodes=nodes,
                    source=body.source + "; pad nodes moved across the pads to 0.06 m from the discs' mid-planes")
 
 
